@@ -113,6 +113,12 @@ struct Trial {
   // Detections per detector name.
   std::map<std::string, Observations2D> observations;
   std::optional<GroundTruth> ground_truth;
+  // Video file per rig camera, in rig order, as absolute paths ("" for a
+  // camera without one); empty when the trial has no videos (synthetic
+  // trials, recordings without data.videos). Frame t of each video is frame t
+  // of the observations. Only reports read them (overlays on the real
+  // frames); a path may no longer exist when the files were moved since.
+  std::vector<std::string> video_paths;
 };
 
 // Why a frame (or point) of a reconstruction has the value it has.

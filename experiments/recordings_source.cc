@@ -99,11 +99,10 @@ std::vector<std::string> VideoProblems(const ExperimentSpec& point, const Rig& r
   const DataOptions& d = point.data;
   std::vector<std::string> problems;
   if (d.videos.empty() || d.video_check == "off") return problems;
+  const std::vector<std::string> videos = RecordingVideoPaths(point, rig, trial_dir);
   for (size_t c = 0; c < rig.size(); ++c) {
     const Camera& cam = rig[c];
-    const fs::path p(Substitute(d.videos, cam.name()));
-    const std::string video =
-        (p.is_absolute() ? p : fs::path(trial_dir) / p).lexically_normal().string();
+    const std::string& video = videos[c];
     VideoInfo info;
     try {
       info = ProbeVideo(video);
@@ -125,6 +124,21 @@ std::vector<std::string> VideoProblems(const ExperimentSpec& point, const Rig& r
 
 }  // namespace
 
+std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const Rig& rig,
+                                             const std::string& trial_dir) {
+  std::vector<std::string> paths;
+  if (point.data.videos.empty()) return paths;
+  for (size_t c = 0; c < rig.size(); ++c) {
+    const fs::path p(Substitute(point.data.videos, rig[c].name()));
+    // Absolute, so that a report run from another directory finds the videos.
+    std::error_code ec;
+    const fs::path joined = p.is_absolute() ? p : fs::path(trial_dir) / p;
+    const fs::path absolute = fs::absolute(joined, ec);
+    paths.push_back((ec ? joined : absolute).lexically_normal().string());
+  }
+  return paths;
+}
+
 std::vector<std::string> CheckRecordingVideos(const ExperimentSpec& point, const Rig& rig,
                                               const std::string& trial_dir) {
   std::string rig_path = point.data.rig_file;
@@ -140,6 +154,7 @@ RecordingTrial LoadRecordingTrial(const ExperimentSpec& point, const std::string
   out.trial.subject = trial_id;
   out.trial.task = "recording";
   out.trial.keypoints = RecordingKeypointSet(point);
+  out.trial.video_paths = RecordingVideoPaths(point, out.trial.rig, out.directory);
   out.warnings = VideoProblems(point, out.trial.rig, out.directory, rig_path);
   if (!out.warnings.empty() && point.data.video_check == "error")
     HB_THROW(Join(out.warnings, "; "),

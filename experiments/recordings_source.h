@@ -39,6 +39,13 @@ struct VideoInfo {
 // Throws naming the file when it does not exist or cannot be opened.
 VideoInfo ProbeVideo(const std::string& path);
 
+// The video of each rig camera (data.videos, `{camera}` = camera name,
+// relative to the trial directory unless absolute) as absolute, normalised
+// paths in rig order; empty when data.videos is "". Whether the files exist
+// is not checked here (CheckRecordingVideos does that).
+std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const Rig& rig,
+                                             const std::string& trial_dir);
+
 // Compares each camera's video (data.videos, `{camera}` = camera name,
 // relative to the trial directory) with the rig: image size against the
 // calibration's and fps against data.fps_hz. Returns one message per
@@ -50,7 +57,9 @@ std::vector<std::string> CheckRecordingVideos(const ExperimentSpec& point, const
 // One loaded trial and the video mismatches found (warnings under
 // video_check: warn; under video_check: error they throw instead).
 struct RecordingTrial {
-  Trial trial;  // id, subject (= id), task "recording", rig, keypoints; no ground truth
+  // id, subject (= id), task "recording", rig, keypoints, video_paths
+  // (RecordingVideoPaths, also under video_check: off); no ground truth.
+  Trial trial;
   std::string directory;
   std::vector<std::string> warnings;
 };

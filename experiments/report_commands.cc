@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -420,6 +421,63 @@ void DrawOverlay(const Camera& camera, const KeypointSet& keypoints, const Recon
               cv::LINE_AA);
 }
 
+// The frames of one camera's video, as the overlays ask for them: in
+// increasing order, with one jump back (the PNG frames, then the MJPG
+// video). Frames are grabbed one after another and the file is reopened to go
+// back, because seeking with CAP_PROP_POS_FRAMES lands on a key frame rather
+// than the frame asked for with some codecs and containers.
+class VideoFrames {
+ public:
+  // `width` x `height`: the camera's calibrated image size, px.
+  VideoFrames(std::string path, int width, int height)
+      : path_(std::move(path)), width_(width), height_(height), capture_(path_) {}
+  bool IsOpened() const { return capture_.isOpened(); }
+  int video_width() const { return static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_WIDTH)); }
+  int video_height() const { return static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_HEIGHT)); }
+  // Video frame t (0-based) on a canvas of the calibrated size: a larger
+  // frame is cropped, a smaller one padded, at the right and bottom, so that
+  // pixel (0, 0) stays the centre of the top-left pixel. Empty when the video
+  // has no frame t.
+  cv::Mat Frame(int t) {
+    if (t >= end_) return cv::Mat();
+    if (t < next_) {
+      capture_.release();
+      capture_.open(path_);
+      next_ = 0;
+    }
+    while (next_ < t) {
+      if (!capture_.grab()) {
+        end_ = next_;
+        return cv::Mat();
+      }
+      ++next_;
+    }
+    cv::Mat raw;
+    if (!capture_.read(raw) || raw.empty()) {
+      end_ = next_;
+      return cv::Mat();
+    }
+    ++next_;
+    if (raw.channels() == 1) cv::cvtColor(raw, raw, cv::COLOR_GRAY2BGR);
+    if (raw.channels() == 4) cv::cvtColor(raw, raw, cv::COLOR_BGRA2BGR);
+    if (raw.depth() != CV_8U) raw.convertTo(raw, CV_8U);
+    cv::Mat canvas(height_, width_, CV_8UC3, cv::Scalar(40, 40, 40));
+    const cv::Rect roi(0, 0, std::min(width_, raw.cols), std::min(height_, raw.rows));
+    raw(roi).copyTo(canvas(roi));
+    return canvas;
+  }
+  // The number of frames the video turned out to have (-1 until its end was hit).
+  int frames_found() const { return end_ == std::numeric_limits<int>::max() ? -1 : end_; }
+
+ private:
+  std::string path_;
+  int width_;
+  int height_;
+  cv::VideoCapture capture_;
+  int next_ = 0;                                // index of the frame read() returns next
+  int end_ = std::numeric_limits<int>::max();  // first index past the video's end
+};
+
 // Fig. 3: reprojection overlays on every camera's frame.
 void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::string& dir,
                    ReportSummary* summary, std::ostream& log) {
@@ -474,9 +532,52 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
   std::vector<double> qpos;
   size_t nq = 0;
   std::string background = "blank frames";
-  if (!trial.ground_truth) {
+  // Recordings: the videos recorded with the trial (data.videos), one per
+  // camera; a camera whose video is gone or unreadable gets blank frames.
+  std::vector<std::unique_ptr<VideoFrames>> videos(C);
+  if (!trial.video_paths.empty()) {
+    std::vector<std::string> with, without;
+    for (int c = 0; c < C; ++c) {
+      const Camera& cam = trial.rig[c];
+      const std::string& path = trial.video_paths[c];
+      std::error_code ec;
+      if (path.empty()) {
+        summary->notes.push_back(StrCat("overlays: camera '", cam.name(),
+                                        "' has no video: drawn on blank frames"));
+      } else if (!fs::is_regular_file(path, ec)) {
+        summary->notes.push_back(StrCat("overlays: camera '", cam.name(), "': video ", path,
+                                        " no longer exists (moved or deleted since the run?): "
+                                        "this camera is drawn on blank frames"));
+      } else {
+        auto v = std::make_unique<VideoFrames>(path, cam.width(), cam.height());
+        if (!v->IsOpened()) {
+          summary->notes.push_back(StrCat("overlays: camera '", cam.name(), "': OpenCV cannot open video ",
+                                          path, ": this camera is drawn on blank frames"));
+        } else {
+          if (v->video_width() != cam.width() || v->video_height() != cam.height()) {
+            summary->notes.push_back(StrCat(
+                "overlays: camera '", cam.name(), "': video ", path, " is ", v->video_width(), "x",
+                v->video_height(), " px but the calibration says ", cam.width(), "x", cam.height(),
+                " px: its frames are cropped or padded (grey) at the right and bottom to the calibrated "
+                "size, pixel (0, 0) kept at the top-left"));
+          }
+          videos[c] = std::move(v);
+        }
+      }
+      (videos[c] ? with : without).push_back(cam.name());
+    }
+    if (without.empty()) {
+      background = "video frames (data.videos; frame t of each camera's video)";
+    } else if (!with.empty()) {
+      background = StrCat("video frames (data.videos) for ", Join(with, ", "), ", blank frames for ",
+                          Join(without, ", "));
+    } else {
+      background = "blank frames (none of the trial's videos could be read)";
+    }
+  } else if (!trial.ground_truth) {
     summary->notes.push_back("overlays: trial " + trial_id +
-                             " is a recording and the results file records no video path for it: "
+                             " is a recording and the results file records no video paths for it "
+                             "(data.videos was empty, or the file predates video paths): "
                              "overlays are drawn on blank frames");
   } else if (!options.render) {
     summary->notes.push_back("overlays: rendering off (--no-render): drawn on blank frames");
@@ -505,16 +606,24 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
   const int H = trial.rig[0].height() / s;
   const int cols = C <= 3 ? C : (C + 1) / 2;
   const int mosaic_rows = (C + cols - 1) / cols;
+  // Per camera, the video frames that were not there (first one and count).
+  std::vector<std::pair<int, int>> short_video(C, {-1, 0});
   auto frame_mosaic = [&](int t) {
     cv::Mat mosaic(mosaic_rows * H, cols * W, CV_8UC3, cv::Scalar(0, 0, 0));
     for (int c = 0; c < C; ++c) {
       cv::Mat view;
-      if (renderer) {
+      if (videos[c]) {
+        view = videos[c]->Frame(t);
+        if (view.empty()) {
+          if (short_video[c].second++ == 0) short_video[c].first = t;
+        } else {
+          cv::resize(view, view, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+        }
+      } else if (renderer) {
         view = renderer->Render(std::vector<double>(qpos.begin() + t * nq, qpos.begin() + (t + 1) * nq), c);
         if (view.cols != W || view.rows != H) cv::resize(view, view, cv::Size(W, H));
-      } else {
-        view = cv::Mat(H, W, CV_8UC3, cv::Scalar(40, 40, 40));
       }
+      if (view.empty()) view = cv::Mat(H, W, CV_8UC3, cv::Scalar(40, 40, 40));
       const double time = t < static_cast<int>(obs.timestamps_s().size()) ? obs.timestamps_s()[t] : t;
       DrawOverlay(trial.rig[c], trial.keypoints, rec, obs, t, c, ctx.config.confidence_threshold,
                   StrCat(trial.rig[c].name(), "  frame ", t, "  t=", FormatFixed(time, 2), " s  ", method),
@@ -545,6 +654,13 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
     writer.release();
     summary->files.push_back(sub + "/overlay.avi");
     log << "report: overlay video of " << n << " frames x " << C << " cameras\n";
+  }
+  for (int c = 0; c < C; ++c) {
+    if (short_video[c].second == 0) continue;
+    summary->notes.push_back(StrCat("overlays: camera '", trial.rig[c].name(), "': video ",
+                                    trial.video_paths[c], " ends after ", videos[c]->frames_found(),
+                                    " frames; ", short_video[c].second, " overlay frame(s) from frame ",
+                                    short_video[c].first, " on are drawn on blank frames"));
   }
   summary->notes.push_back(StrCat("overlays: trial ", trial_id, ", detector ", det, ", method ", method,
                                   ", on ", background, "; blue dots = the reconstruction's keypoints, "

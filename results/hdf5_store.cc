@@ -406,6 +406,8 @@ void ResultFile::Flush() {
 void ResultFile::WriteMeta(const RunMetadata& meta) {
   Handle g = EnsureGroup(file_, "/meta", path_);
   WriteString(g.get(), "config", meta.config_yaml, path_);
+  // A new config makes a previously written effective config stale.
+  if (H5Aexists(g.get(), "effective_config") > 0) H5Adelete(g.get(), "effective_config");
   WriteNumber<uint64_t>(g.get(), "seed", meta.seed, path_);
   WriteString(g.get(), "code_version", meta.code_version, path_);
   WriteString(g.get(), "kind", meta.kind, path_);
@@ -433,6 +435,17 @@ RunMetadata ResultFile::ReadMeta() const {
   return m;
 }
 
+void ResultFile::WriteEffectiveConfig(const std::string& yaml) {
+  Handle g = OpenGroup(file_, "/meta", path_);
+  WriteString(g.get(), "effective_config", yaml, path_);
+}
+
+std::string ResultFile::ReadEffectiveConfig() const {
+  Handle g = OpenGroup(file_, "/meta", path_);
+  if (H5Aexists(g.get(), "effective_config") <= 0) return "";
+  return ReadString(g.get(), "effective_config", path_);
+}
+
 void ResultFile::WriteRig(const Rig& rig) { WriteRigGroup(file_, "/rig", rig, path_); }
 Rig ResultFile::ReadRig() const { return ReadRigGroup(file_, "/rig", path_); }
 
@@ -441,6 +454,16 @@ void ResultFile::WriteTrial(const Trial& trial) {
   Handle g = EnsureGroup(file_, tp, path_);
   WriteString(g.get(), "subject", trial.subject, path_);
   WriteString(g.get(), "task", trial.task, path_);
+  // Videos (recordings only): written only when present, so files of trials
+  // without videos are unchanged and files from before still read.
+  if (!trial.video_paths.empty()) {
+    if (trial.video_paths.size() != trial.rig.size())
+      HB_THROW(path_, ": trial '", trial.id, "': ", trial.video_paths.size(),
+               " video paths for a rig of ", trial.rig.size(), " cameras");
+    WriteStrings(g.get(), "video_paths", trial.video_paths, path_);
+  } else if (H5Aexists(g.get(), "video_paths") > 0) {
+    H5Adelete(g.get(), "video_paths");
+  }
   // Rig: shared /rig when equal, else the trial's own.
   const bool shared = Exists(file_, "/rig") && SameRig(ReadRig(), trial.rig);
   if (!shared) WriteRigGroup(file_, tp + "/rig", trial.rig, path_);
@@ -495,6 +518,12 @@ Trial ResultFile::ReadTrial(const std::string& trial_id) const {
   t.task = ReadString(g.get(), "task", path_);
   t.rig = Exists(file_, tp + "/rig") ? ReadRigGroup(file_, tp + "/rig", path_) : ReadRig();
   t.keypoints = ReadKeypointsGroup(file_, tp + "/keypoints", path_);
+  if (H5Aexists(g.get(), "video_paths") > 0) {
+    t.video_paths = ReadStrings(g.get(), "video_paths", path_);
+    if (t.video_paths.size() != t.rig.size())
+      HB_THROW(path_, ": ", tp, ": attribute 'video_paths' has ", t.video_paths.size(),
+               " entries for a rig of ", t.rig.size(), " cameras");
+  }
   if (Exists(file_, tp + "/ground_truth")) {
     Handle h = OpenGroup(file_, tp + "/ground_truth", path_);
     GroundTruth gt;

@@ -6,14 +6,16 @@
 // attributes, and no object records a creation time, so the same content
 // gives byte-identical files.
 //
-//   /meta                         attributes: config (YAML), seed, code version, dependencies
+//   /meta                         attributes: config (YAML), effective_config, seed,
+//                                 code version, dependencies
 //   /rig                          the experiment's rig (one group per camera)
-//   /trials/<id>                  attributes: subject, task
+//   /trials/<id>                  attributes: subject, task, video_paths (recordings)
 //   /trials/<id>/rig              (only when the trial has its own rig)
 //   /trials/<id>/keypoints        names, edges, hand indices
 //   /trials/<id>/ground_truth     synthetic trials only
 //   /trials/<id>/detections/<detector>
 //   /trials/<id>/results/<detector>/<method>
+//   /tasks/<task id>              one TaskRecord (status, metrics, notes, GC curve)
 
 #include <cstdint>
 #include <memory>
@@ -30,11 +32,18 @@ namespace hb {
 
 // What produced a file: recorded in /meta.
 struct RunMetadata {
-  std::string config_yaml;  // the effective config
+  // Attribute `config`. What it holds depends on `kind`: "results" (the
+  // merged results.h5): the experiment YAML as written (sweep included);
+  // "task" (OUT/tasks/<id>.h5): the task's effective config (TaskSpec::
+  // effective_config, defaults filled in); "data" (OUT/data/<id>.h5): the
+  // part of it that determines the detections; "dataset": what synth wrote.
+  std::string config_yaml;
   uint64_t seed = 0;
   std::string code_version;  // handbench version + git revision
   std::vector<std::pair<std::string, std::string>> dependency_versions;
-  std::string kind;  // "dataset" (handbench synth) or "results" (handbench run)
+  // "dataset" (handbench synth), "results" (merged handbench run), "task" or
+  // "data" (the runner's per-task and per-detections files).
+  std::string kind;
 };
 
 // One task of a run (trial x detector x method x sweep point) and what it
@@ -79,6 +88,14 @@ class ResultFile {
 
   void WriteMeta(const RunMetadata& meta);
   RunMetadata ReadMeta() const;
+  // /meta attribute `effective_config`: the whole experiment with every
+  // default filled in (EffectiveExperimentYaml, experiments/
+  // effective_config.h), next to `config` as written; the merge writes it
+  // into results.h5. Call after WriteMeta (which removes a stale one).
+  // Reading returns "" when the file has none (task and data files, whose
+  // `config` is already effective, and files written before it existed).
+  void WriteEffectiveConfig(const std::string& yaml);
+  std::string ReadEffectiveConfig() const;
 
   // The experiment's rig at /rig.
   void WriteRig(const Rig& rig);

@@ -129,6 +129,56 @@ TEST(ResultFile, SameContentGivesByteIdenticalFiles) {
   EXPECT_EQ(testing::ReadFile(dir.File("a.h5")), testing::ReadFile(dir.File("b.h5")));
 }
 
+// Recordings carry a video path per camera; files written without them
+// (synthetic trials, files from before video paths existed) still read.
+TEST(ResultFile, RoundTripsVideoPathsAndReadsFilesWithout) {
+  testing::TempDir dir;
+  const std::string path = dir.File("v.h5");
+  Trial with = MakeTrial(5);
+  with.id = "rec1";
+  with.ground_truth.reset();
+  with.video_paths = {"/data/rec1/videos/cam_a.mp4", ""};
+  Trial bad = with;
+  bad.id = "rec2";
+  bad.video_paths = {"/data/rec2/only_one.mp4"};
+  {
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"x: 1\n", 5, "v", {}, "dataset"});
+    f.WriteRig(with.rig);
+    f.WriteTrial(MakeTrial(5));
+    f.WriteTrial(with);
+    try {
+      f.WriteTrial(bad);
+      FAIL() << "a video path count other than the camera count was written";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("trial 'rec2': 1 video paths for a rig of 2 cameras"));
+    }
+  }
+  const ResultFile f = ResultFile::Open(path);
+  EXPECT_TRUE(f.ReadTrial("s01_A_1").video_paths.empty());
+  EXPECT_EQ(f.ReadTrial("rec1").video_paths, with.video_paths);
+}
+
+// /meta keeps the experiment as written (`config`) and, in merged results,
+// the effective experiment next to it; files without the latter read as "".
+TEST(ResultFile, EffectiveConfigIsOptionalInMeta) {
+  testing::TempDir dir;
+  const std::string path = dir.File("m.h5");
+  {
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"name: x\n", 1, "v", {}, "results"});
+    EXPECT_EQ(f.ReadEffectiveConfig(), "");
+    f.WriteEffectiveConfig("name: x\nseed: 1\n");
+    EXPECT_EQ(f.ReadEffectiveConfig(), "name: x\nseed: 1\n");
+    EXPECT_EQ(f.ReadMeta().config_yaml, "name: x\n");
+    // A new /meta makes the old effective config stale: it is removed.
+    f.WriteMeta({"name: y\n", 1, "v", {}, "results"});
+    EXPECT_EQ(f.ReadEffectiveConfig(), "");
+    f.WriteEffectiveConfig("name: y\nseed: 1\n");
+  }
+  EXPECT_EQ(ResultFile::Open(path).ReadEffectiveConfig(), "name: y\nseed: 1\n");
+}
+
 TEST(ResultFile, IsReadableWithH5pyAlone) {
   std::string out;
   if (testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &out) != 0)
