@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/version.h"
+#include "experiments/effective_config.h"
 #include "experiments/recordings_source.h"
 #include "results/metrics.h"
 
@@ -534,6 +535,7 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
   int missing = 0, failed = 0, ok = 0;
   AtomicWrite(path, [&](ResultFile& out) {
     out.WriteMeta({spec.root.ToYaml(), spec.seed, CodeVersion(), DependencyVersions(), "results"});
+    out.WriteEffectiveConfig(EffectiveExperimentYaml(spec));
     bool rig_written = false;
     std::set<std::string> data_written;
     for (const TaskSpec& t : expanded.tasks) {
