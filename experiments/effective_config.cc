@@ -35,9 +35,9 @@ ConfigNode EffectiveData(const DataOptions& d) {
   static const std::vector<std::string> recordings_keys = {
       "path", "trials", "rig_file", "keypoints", "camera_names", "videos", "video_check"};
   static const std::vector<std::string> synthetic_keys = {
-      "subjects",      "trials_per_subject", "tasks",       "duration_s",   "rig",
-      "num_cameras",   "ring_radius_m",      "ring_height_m", "image_width", "image_height",
-      "focal_px",      "lens_model"};
+      "subjects",    "trials_per_subject", "tasks",         "duration_s",
+      "rig",         "num_cameras",        "ring_radius_m", "ring_height_m",
+      "image_width", "image_height",       "focal_px",      "lens_model"};
   for (const std::string& key : d.source == "recordings" ? synthetic_keys : recordings_keys)
     node.Erase(key);
   return node;

@@ -32,9 +32,9 @@ std::vector<std::string> TaskIds(const ExperimentSpec& spec, const Plugins& plug
 // form is itself.
 TEST(EffectiveExperimentYaml, ParsesBackToTheSameTasks) {
   const Plugins plugins = MakeBuiltinPlugins();
-  for (const char* file : {"experiments/configs/quickstart.yaml",
-                           "experiments/configs/detector_noise_sweep.yaml",
-                           "tests/data/recordings/fixture.yaml"}) {
+  for (const char* file :
+       {"experiments/configs/quickstart.yaml", "experiments/configs/detector_noise_sweep.yaml",
+        "tests/data/recordings/fixture.yaml"}) {
     SCOPED_TRACE(file);
     const ExperimentSpec spec = LoadExperiment(testing::SourcePath(file), plugins);
     const std::string text = EffectiveExperimentYaml(spec);
@@ -46,12 +46,12 @@ TEST(EffectiveExperimentYaml, ParsesBackToTheSameTasks) {
 
 TEST(EffectiveExperimentYaml, FillsDefaultsAndKeepsOnlyTheSourcesDataKeys) {
   const Plugins plugins = MakeBuiltinPlugins();
-  const ExperimentSpec spec = ParseExperiment(
-      ParseYamlString("name: e\nseed: 4\ndata: {subjects: 1}\n"
-                      "detectors: [{name: d, plugin: synthetic_error}]\n"
-                      "methods: [{name: m, plugin: dlt}]\n",
-                      "e.yaml"),
-      plugins);
+  const ExperimentSpec spec =
+      ParseExperiment(ParseYamlString("name: e\nseed: 4\ndata: {subjects: 1}\n"
+                                      "detectors: [{name: d, plugin: synthetic_error}]\n"
+                                      "methods: [{name: m, plugin: dlt}]\n",
+                                      "e.yaml"),
+                      plugins);
   const std::string text = EffectiveExperimentYaml(spec);
   // Defaults the file does not write: the data source, the rig preset,
   // the method's and the metrics' options, the comparison.

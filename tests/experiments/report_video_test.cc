@@ -8,18 +8,16 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "core/error.h"
 #include "experiments/cli.h"
@@ -66,7 +64,8 @@ bool Near(const cv::Vec3b& a, const cv::Vec3b& b, int tolerance = kColourToleran
 }
 
 std::string Str(const cv::Vec3b& v) {
-  return "(" + std::to_string(v[0]) + ", " + std::to_string(v[1]) + ", " + std::to_string(v[2]) + ")";
+  return "(" + std::to_string(v[0]) + ", " + std::to_string(v[1]) + ", " + std::to_string(v[2]) +
+         ")";
 }
 
 int RunHandbench(std::vector<std::string> args) {
@@ -150,7 +149,8 @@ TEST(ReportVideo, VideoPathsAreStoredAbsoluteAndReadBack) {
   for (int c = 0; c < 3; ++c) {
     const fs::path p(trial.video_paths[c]);
     EXPECT_TRUE(p.is_absolute()) << p;
-    EXPECT_TRUE(fs::equivalent(p, dir.File("trial1/videos/c" + std::to_string(c + 1) + ".avi"))) << p;
+    EXPECT_TRUE(fs::equivalent(p, dir.File("trial1/videos/c" + std::to_string(c + 1) + ".avi")))
+        << p;
   }
 }
 
@@ -175,7 +175,8 @@ TEST(ReportVideo, OverlaysAreDrawnOnFrameTOfEachCamerasVideo) {
       // and from the caption (top-left): the background shows there.
       for (const cv::Point& p : {cv::Point(6, kViewH - 6), cv::Point(kViewW - 6, kViewH - 6)}) {
         const cv::Vec3b got = ViewPixel(mosaic, c, p.x, p.y);
-        EXPECT_TRUE(Near(got, FrameColour(c, t))) << Str(got) << " vs video colour " << Str(FrameColour(c, t));
+        EXPECT_TRUE(Near(got, FrameColour(c, t)))
+            << Str(got) << " vs video colour " << Str(FrameColour(c, t));
       }
       // The reconstruction's first keypoint is drawn where it projects.
       const Eigen::Vector2d q = trial.rig[c].Project(rec.keypoints_in_world.at(t, 0));
@@ -193,7 +194,8 @@ TEST(ReportVideo, OverlaysAreDrawnOnFrameTOfEachCamerasVideo) {
     ASSERT_TRUE(overlay.read(frame)) << t;
     for (int c = 0; c < 3; ++c) {
       const cv::Vec3b got = ViewPixel(frame, c, 6, kViewH - 6);
-      EXPECT_TRUE(Near(got, FrameColour(c, t), 16)) << "frame " << t << " camera " << c << ": " << Str(got);
+      EXPECT_TRUE(Near(got, FrameColour(c, t), 16))
+          << "frame " << t << " camera " << c << ": " << Str(got);
     }
   }
 }
@@ -201,12 +203,13 @@ TEST(ReportVideo, OverlaysAreDrawnOnFrameTOfEachCamerasVideo) {
 TEST(ReportVideo, MovedVideoFallsBackToBlankFramesWithANote) {
   testing::TempDir dir;
   const std::string results = RunFixture(dir, {{640, 480}, {640, 480}, {640, 480}});
-  fs::rename(dir.File("trial1/videos/c2.avi"), dir.File("trial1/videos/moved.avi"));
+  const std::string missing = ResultFile::Open(results).ReadTrial("trial1").video_paths.at(1);
+  fs::rename(missing, dir.File("trial1/videos/moved.avi"));
   const ReportSummary s = Report(results, dir.File("report"));
-  const std::string missing = fs::weakly_canonical(dir.File("trial1/videos")).string() + "/c2.avi";
   EXPECT_THAT(AllNotes(s), AllOf(HasSubstr("camera 'c2': video " + missing + " no longer exists"),
                                  HasSubstr("blank frames for c2")));
-  const cv::Mat mosaic = cv::imread(dir.File("report") + kOverlayDir + "/frame_000002.png", cv::IMREAD_COLOR);
+  const cv::Mat mosaic =
+      cv::imread(dir.File("report") + kOverlayDir + "/frame_000002.png", cv::IMREAD_COLOR);
   ASSERT_FALSE(mosaic.empty());
   EXPECT_TRUE(Near(ViewPixel(mosaic, 1, 6, kViewH - 6), cv::Vec3b(40, 40, 40), 0));
   EXPECT_TRUE(Near(ViewPixel(mosaic, 0, 6, kViewH - 6), FrameColour(0, 2)));
@@ -214,7 +217,8 @@ TEST(ReportVideo, MovedVideoFallsBackToBlankFramesWithANote) {
   // All videos gone: blank frames throughout, still a report.
   fs::remove_all(dir.File("trial1/videos"));
   const ReportSummary none = Report(results, dir.File("report2"));
-  EXPECT_THAT(AllNotes(none), HasSubstr("on blank frames (none of the trial's videos could be read)"));
+  EXPECT_THAT(AllNotes(none),
+              HasSubstr("on blank frames (none of the trial's videos could be read)"));
 }
 
 TEST(ReportVideo, VideoSizesOtherThanTheCalibrationAreCroppedOrPadded) {
@@ -222,10 +226,12 @@ TEST(ReportVideo, VideoSizesOtherThanTheCalibrationAreCroppedOrPadded) {
   // c1 larger than the calibration (cropped), c3 smaller (padded).
   const std::string results = RunFixture(dir, {{680, 500}, {640, 480}, {600, 460}}, "warn");
   const ReportSummary s = Report(results, dir.File("report"));
-  EXPECT_THAT(AllNotes(s), AllOf(HasSubstr("camera 'c1': video "), HasSubstr("c1.avi is 680x500 px"),
-                                 HasSubstr("camera 'c3': video "), HasSubstr("c3.avi is 600x460 px"),
-                                 HasSubstr("cropped or padded")));
-  const cv::Mat mosaic = cv::imread(dir.File("report") + kOverlayDir + "/frame_000000.png", cv::IMREAD_COLOR);
+  EXPECT_THAT(AllNotes(s),
+              AllOf(HasSubstr("camera 'c1': video "), HasSubstr("c1.avi is 680x500 px"),
+                    HasSubstr("camera 'c3': video "), HasSubstr("c3.avi is 600x460 px"),
+                    HasSubstr("cropped or padded")));
+  const cv::Mat mosaic =
+      cv::imread(dir.File("report") + kOverlayDir + "/frame_000000.png", cv::IMREAD_COLOR);
   ASSERT_FALSE(mosaic.empty());
   EXPECT_TRUE(Near(ViewPixel(mosaic, 0, kViewW - 6, kViewH - 6), FrameColour(0, 0)));
   EXPECT_TRUE(Near(ViewPixel(mosaic, 2, 6, kViewH - 20), FrameColour(2, 0)));
@@ -240,8 +246,8 @@ TEST(ReportVideo, Pose2SimDemoOverlaysOnItsVideos) {
   const std::string shared = testing::SharedDataDir();
   if (shared.empty()) GTEST_SKIP() << "../shared/data is absent";
   testing::TempDir dir;
-  ASSERT_EQ(RunHandbench({"run", testing::SourcePath("experiments/configs/pose2sim_demo.yaml"), "-o",
-                          dir.File("out"), "-j", "2"}),
+  ASSERT_EQ(RunHandbench({"run", testing::SourcePath("experiments/configs/pose2sim_demo.yaml"),
+                          "-o", dir.File("out"), "-j", "2"}),
             0);
   ReportOptions o;
   o.out_dir = dir.File("report");
@@ -250,8 +256,9 @@ TEST(ReportVideo, Pose2SimDemoOverlaysOnItsVideos) {
   o.overlay_scale_down = 8;
   std::ostringstream log;
   const ReportSummary s = WriteReport(dir.File("out/results.h5"), o, log);
-  EXPECT_THAT(AllNotes(s), AllOf(HasSubstr("on video frames (data.videos"),
-                                 HasSubstr("camera 'cam01': video "), HasSubstr("cropped or padded")));
+  EXPECT_THAT(AllNotes(s),
+              AllOf(HasSubstr("on video frames (data.videos"), HasSubstr("camera 'cam01': video "),
+                    HasSubstr("cropped or padded")));
   EXPECT_THAT(AllNotes(s), ::testing::Not(HasSubstr("ends after")));
   for (const std::string& f : s.files) {
     if (f.find("frame_000099.png") == std::string::npos) continue;
