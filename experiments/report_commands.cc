@@ -615,7 +615,7 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
       if (videos[c]) {
         view = videos[c]->Frame(t);
         if (view.empty()) {
-          if (short_video[c].second++ == 0) short_video[c].first = t;
+          if (short_video[c].second++ == 0 || t < short_video[c].first) short_video[c].first = t;
         } else {
           cv::resize(view, view, cv::Size(W, H), 0, 0, cv::INTER_AREA);
         }

@@ -44,10 +44,10 @@ cv::Vec3b FrameColour(int c, int t) {
                    static_cast<uchar>(200 - 40 * t));
 }
 
-void WriteSolidVideo(const std::string& path, int c, int width, int height) {
+void WriteSolidVideo(const std::string& path, int c, int width, int height, int frames = kFrames) {
   cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(width, height));
   ASSERT_TRUE(w.isOpened()) << path;
-  for (int t = 0; t < kFrames; ++t) {
+  for (int t = 0; t < frames; ++t) {
     const cv::Vec3b k = FrameColour(c, t);
     w.write(cv::Mat(height, width, CV_8UC3, cv::Scalar(k[0], k[1], k[2])));
   }
@@ -219,6 +219,24 @@ TEST(ReportVideo, MovedVideoFallsBackToBlankFramesWithANote) {
   const ReportSummary none = Report(results, dir.File("report2"));
   EXPECT_THAT(AllNotes(none),
               HasSubstr("on blank frames (none of the trial's videos could be read)"));
+}
+
+TEST(ReportVideo, ShortVideoLeavesLaterFramesBlankWithANote) {
+  testing::TempDir dir;
+  const std::string results = RunFixture(dir, {{640, 480}, {640, 480}, {640, 480}});
+  // c1's video replaced by one with 2 of the detections' 4 frames.
+  WriteSolidVideo(dir.File("trial1/videos/c1.avi"), 0, 640, 480, 2);
+  const ReportSummary s = Report(results, dir.File("report"));
+  EXPECT_THAT(AllNotes(s),
+              AllOf(HasSubstr("camera 'c1': video "), HasSubstr("c1.avi ends after 2 frames; "),
+                    HasSubstr("from frame 2 on are drawn on blank frames")));
+  const std::string png = dir.File("report") + kOverlayDir;
+  const cv::Mat first = cv::imread(png + "/frame_000000.png", cv::IMREAD_COLOR);
+  const cv::Mat third = cv::imread(png + "/frame_000002.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(first.empty() || third.empty());
+  EXPECT_TRUE(Near(ViewPixel(first, 0, 6, kViewH - 6), FrameColour(0, 0)));
+  EXPECT_TRUE(Near(ViewPixel(third, 0, 6, kViewH - 6), cv::Vec3b(40, 40, 40), 0));
+  EXPECT_TRUE(Near(ViewPixel(third, 1, 6, kViewH - 6), FrameColour(1, 2)));
 }
 
 TEST(ReportVideo, VideoSizesOtherThanTheCalibrationAreCroppedOrPadded) {
