@@ -33,6 +33,9 @@ const OptionFields<DataOptions>& DataOptions::Fields() {
                 Rule::NonEmpty())
            .Add("duration_s", &DataOptions::duration_s, "s", "trial length",
                 Rule::Range(0, 3600, true, false))
+           .Add("tremor_amplitude_deg", &DataOptions::tremor_amplitude_deg, "deg",
+                "peak physiological tremor (8-12 Hz) per joint angle; 0 = none (docs/synthetic.md)",
+                Rule::Range(0, 5))
            .Add("rig", &DataOptions::rig, "", "rig preset (flir8, ring) or a rig file",
                 Rule::NonEmpty())
            .Add("num_cameras", &DataOptions::num_cameras, "", "cameras of the ring preset",
@@ -96,6 +99,7 @@ void DataOptions::Check() const {
         {"trials_per_subject", trials_per_subject != d.trials_per_subject},
         {"tasks", tasks != d.tasks},
         {"duration_s", duration_s != d.duration_s},
+        {"tremor_amplitude_deg", tremor_amplitude_deg != d.tremor_amplitude_deg},
         {"rig", rig != d.rig},
         {"lens_model", !lens_model.empty()}};
     for (const auto& [key, set] : synthetic_only)
@@ -340,20 +344,6 @@ std::string FileHash(const std::string& path, const std::string& experiment_file
   return StableId(ss.str());
 }
 
-// The data block of a task's effective config: the keys of its source only,
-// so that synthetic task ids do not depend on the recordings keys (and back).
-ConfigNode DataConfig(const DataOptions& d) {
-  ConfigNode node = DataOptions::Fields().Dump(d);
-  static const std::vector<std::string> recordings_keys = {
-      "path", "trials", "rig_file", "keypoints", "camera_names", "videos", "video_check"};
-  static const std::vector<std::string> synthetic_keys = {
-      "subjects",     "trials_per_subject", "tasks",       "duration_s", "rig",
-      "num_cameras",  "ring_radius_m",      "ring_height_m", "image_width", "image_height",
-      "focal_px",     "lens_model"};
-  for (const std::string& key : d.source == "recordings" ? synthetic_keys : recordings_keys)
-    node.Erase(key);
-  return node;
-}
 
 ExperimentSpec ParseOne(const ConfigNode& root, const Plugins& plugins, bool with_sweep) {
   if (!root.IsMap())
@@ -401,6 +391,19 @@ ExperimentSpec ParseOne(const ConfigNode& root, const Plugins& plugins, bool wit
 }
 
 }  // namespace
+
+ConfigNode DataConfig(const DataOptions& d) {
+  ConfigNode node = DataOptions::Fields().Dump(d);
+  static const std::vector<std::string> recordings_keys = {
+      "path", "trials", "rig_file", "keypoints", "camera_names", "videos", "video_check"};
+  static const std::vector<std::string> synthetic_keys = {
+      "subjects",     "trials_per_subject", "tasks",       "duration_s", "tremor_amplitude_deg", "rig",
+      "num_cameras",  "ring_radius_m",      "ring_height_m", "image_width", "image_height",
+      "focal_px",     "lens_model"};
+  for (const std::string& key : d.source == "recordings" ? synthetic_keys : recordings_keys)
+    node.Erase(key);
+  return node;
+}
 
 ExperimentSpec ParseExperiment(const ConfigNode& root, const Plugins& plugins) {
   ExperimentSpec spec = ParseOne(root, plugins, true);

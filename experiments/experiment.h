@@ -24,6 +24,7 @@ struct DataOptions {
   int trials_per_subject = 1;        // synthetic: trials per subject and task
   std::vector<std::string> tasks = {"A"};  // synthetic: motion names (docs/synthetic.md)
   double duration_s = 10;            // synthetic: trial length, seconds
+  double tremor_amplitude_deg = 0.2;  // synthetic: peak physiological tremor (8-12 Hz) per angle, degrees; 0 = none
   std::string rig = "flir8";         // synthetic: rig preset (flir8, ring) or a rig file
   int num_cameras = 8;               // synthetic ring preset: number of cameras
   double ring_radius_m = 2.0;        // ring preset: horizontal distance from the hand target, m
@@ -46,6 +47,12 @@ struct DataOptions {
   void Check() const;
   static const OptionFields<DataOptions>& Fields();
 };
+
+// The data block of a task's effective config: every field of `d` except the
+// other source's keys (a synthetic experiment's block has no recordings keys
+// and back), so that task ids do not depend on keys that do not apply. Also
+// the data block of the merged results' effective_config.
+ConfigNode DataConfig(const DataOptions& d);
 
 struct CompareOptions {
   std::string baseline;             // method name the others are compared against ("" = none)

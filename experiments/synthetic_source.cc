@@ -102,6 +102,7 @@ TrialSource MakeTrialSource() {
     o.motion.task = task.task;
     o.motion.duration_s = point.data.duration_s;
     o.motion.fps_hz = point.data.fps_hz;
+    o.motion.tremor_amplitude_deg = point.data.tremor_amplitude_deg;
     SyntheticTrial generated = GenerateSyntheticTrial(*loaded->model, loaded->map, *rig, o);
     for (const std::string& w : generated.warnings)
       std::cerr << "handbench: warning: " << w << "\n";

@@ -684,7 +684,13 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
                 "trajectory representation: bspline (Levenberg-Marquardt) or mlp (paper F.1, AdamW)",
                 Rule::OneOf({"bspline", "mlp"}))
            .Add("huber_px", &O::huber_px, "px",
-                "Huber threshold on the reprojection error norm (paper F.4)", Rule::Positive())
+                "Huber threshold on the reprojection error norm (paper F.4); with huber_median_factor "
+                "> 0 its floor",
+                Rule::Positive())
+           .Add("huber_median_factor", &O::huber_median_factor, "",
+                "> 0: Huber threshold = max(huber_px, this x median reprojection error of the "
+                "initial fit); 0: huber_px (the paper's fixed threshold)",
+                Rule::NonNegative())
            .Add("offset_weight", &O::offset_weight, "1/m^2",
                 "lambda_beta: weight of the mean squared marker offset (paper F.4)",
                 Rule::NonNegative())
@@ -791,15 +797,25 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   TwoStageOptions two_stage;
   two_stage.min_confidence = options_.min_confidence;
   const ModelFit init = FitTwoStage(observations, *input.rig, *input.model, two_stage);
+  ReprojectionObjectiveOptions objective = options_.Objective();
+  std::string huber_note = StrCat("huber ", objective.huber_px, " px");
+  if (options_.huber_median_factor > 0) {
+    std::vector<double> errors =
+        ReprojectionErrorsPx(observations, *input.rig, *input.model, init, objective);
+    objective.huber_px = AdaptiveHuberPx(errors, options_.huber_median_factor, options_.huber_px);
+    huber_note = StrCat("huber ", objective.huber_px, " px (max(", options_.huber_px, ", ",
+                        options_.huber_median_factor, " x median initial error))");
+  }
   ModelFit fit;
   if (options_.trajectory == "bspline") {
-    fit = FitBSplineTrajectory(observations, *input.rig, *input.model, init, options_.Objective(),
+    fit = FitBSplineTrajectory(observations, *input.rig, *input.model, init, objective,
                                options_.BSpline());
   } else {
-    fit = FitMlpTrajectory(observations, *input.rig, *input.model, init, options_.Objective(),
+    fit = FitMlpTrajectory(observations, *input.rig, *input.model, init, objective,
                            options_.Mlp(), input.seed);
   }
-  fit.summary.message = StrCat("init two_stage (", init.summary.seconds, " s); ", fit.summary.message);
+  fit.summary.message =
+      StrCat("init two_stage (", init.summary.seconds, " s); ", huber_note, "; ", fit.summary.message);
   fit.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ModelFitToReconstruction(*input.model, observations.keypoints(), fit);
 }

@@ -48,17 +48,23 @@ namespace hb {
 // Options of the B-spline Levenberg-Marquardt fit.
 struct BSplineTrajectoryOptions {
   // Knot spacing in frames (of the trial's mean frame interval): h = this x
-  // (t_{T-1} - t_0) / (T - 1) seconds. Default from the knot-spacing sweep in
-  // docs/methods/end_to_end.md.
-  double knot_spacing_frames = 3;
-  // Levenberg-Marquardt iteration limit (a safety net: the function
-  // tolerance normally stops the solve first).
-  int max_iterations = 30;
+  // (t_{T-1} - t_0) / (T - 1) seconds. The spline is the fit's only temporal
+  // smoothing: 5 frames (167 ms at 30 fps) keeps voluntary movement up to
+  // ~3 Hz and averages the detector noise over more frames than 3 did (true
+  // hand MPJPE 1.09 vs 1.18 mm on rtm_hand5; 8 frames gave 1.02 mm on the
+  // slow letter A but flattens faster motion). Sweep: docs/methods/end_to_end.md.
+  double knot_spacing_frames = 5;
+  // Levenberg-Marquardt iteration limit. With the detector-scaled Huber
+  // threshold (EndToEndOptions::huber_median_factor) the solve converges in
+  // 30-50 iterations, but the 3D error is within 0.3% of the converged one
+  // after 20 (10: 2%), which keeps the 30 s benchmark trial under its 20 s
+  // target; docs/methods/end_to_end.md "Convergence".
+  int max_iterations = 20;
   // Ceres convergence tests: relative cost decrease, relative step size,
-  // max-norm of the projected gradient. 1e-4 instead of Ceres's 1e-6: on the
-  // 30 s benchmark trial iterations 10-45 lowered the cost by 0.09% in total
-  // and the 3D error by 0.002 mm, at 3.5x the time (docs/methods/end_to_end.md).
-  double function_tolerance = 1e-4;
+  // max-norm of the projected gradient. Ceres's default 1e-6 (1e-4 stopped
+  // some solves with small Huber thresholds after 1-2 iterations, 0.05 mm
+  // short of convergence).
+  double function_tolerance = 1e-6;
   double parameter_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
   // "sparse_normal_cholesky" (SuiteSparse Cholesky of J^T J, fill-reducing
@@ -148,8 +154,13 @@ BSplineProblemEvaluation EvaluateBSplineProblem(
 struct EndToEndOptions {
   // "bspline" (this file) or "mlp" (methods/mlp_trajectory.h).
   std::string trajectory = "bspline";
-  // The objective (ReprojectionObjectiveOptions).
+  // The objective (ReprojectionObjectiveOptions). huber_median_factor > 0:
+  // the Huber threshold is AdaptiveHuberPx(reprojection errors of the
+  // initial two-stage fit, huber_median_factor, huber_px), i.e. scaled to the
+  // detector's error with huber_px as its floor; 0: huber_px itself (the
+  // paper's fixed 1 px). docs/methods/end_to_end.md "Robust loss".
   double huber_px = 1;
+  double huber_median_factor = 3;
   double offset_weight = 1e3;
   double min_confidence = 0;
   // B-spline fit (BSplineTrajectoryOptions).

@@ -1,15 +1,23 @@
 #include "methods/reprojection_objective.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
 
 namespace hb {
 
-ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& observations,
-                                                         const Rig& rig, const KinematicModel& model,
-                                                         const ModelFit& fit,
-                                                         const ReprojectionObjectiveOptions& options) {
+namespace {
+
+// Checks the fit against the observations, rig and model (the messages of
+// EvaluateReprojectionObjective), then calls visit(detection, error_px) for
+// every detection that takes part in the objective and whose marker projects
+// (in front of the camera, finite pixel), and counts every one that takes part.
+// Returns J, the number of keypoints with a model marker.
+template <typename Visit>
+int ForEachReprojection(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
+                        const ModelFit& fit, const ReprojectionObjectiveOptions& options,
+                        int64_t* num_detections, Visit&& visit) {
   const int T = observations.num_frames();
   const int C = observations.num_cameras();
   const int M = model.num_markers();
@@ -39,9 +47,6 @@ ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& o
   const std::vector<int> marker = MarkerIndexForKeypoints(model, observations.keypoints());
   int J = 0;
   for (int m : marker) J += m >= 0;
-
-  ReprojectionObjectiveValue value;
-  double sum = 0;
   KinematicsResult kin;
   for (int t = 0; t < T; ++t) {
     if (fit.frame_status[t] == PointStatus::kFailed) continue;
@@ -54,22 +59,62 @@ ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& o
         if (marker[j] < 0) continue;
         const Detection2D& d = observations.at(t, c, j);
         if (!UsesDetection(d, options)) continue;
-        ++value.num_detections;
+        ++*num_detections;
         const Eigen::Vector3d x = kin.markers.row(marker[j]).transpose();
         const Eigen::Vector3d x_in_cam = camera.cam_from_world() * x;
         if (!(x_in_cam.z() > 0)) continue;
         const Eigen::Vector2d pixel = camera.ProjectFromCamera(x_in_cam);
         if (!pixel.allFinite()) continue;
-        const double e = std::hypot(pixel.x() - d.u, pixel.y() - d.v);
-        sum += d.confidence * HuberPx(e, options.huber_px);
+        visit(d, std::hypot(pixel.x() - d.u, pixel.y() - d.v));
       }
     }
   }
-  const double denominator = static_cast<double>(T) * J * C;
+  return J;
+}
+
+}  // namespace
+
+ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& observations,
+                                                         const Rig& rig, const KinematicModel& model,
+                                                         const ModelFit& fit,
+                                                         const ReprojectionObjectiveOptions& options) {
+  ReprojectionObjectiveValue value;
+  double sum = 0;
+  const int J = ForEachReprojection(observations, rig, model, fit, options, &value.num_detections,
+                                    [&](const Detection2D& d, double e) {
+                                      sum += d.confidence * HuberPx(e, options.huber_px);
+                                    });
+  const int M = model.num_markers();
+  const double denominator =
+      static_cast<double>(observations.num_frames()) * J * observations.num_cameras();
   value.reprojection = denominator > 0 ? sum / denominator : 0;
   value.offsets = M > 0 ? fit.offsets.squaredNorm() / (3.0 * M) : 0;
   value.total = value.reprojection + options.offset_weight * value.offsets;
   return value;
+}
+
+std::vector<double> ReprojectionErrorsPx(const Observations2D& observations, const Rig& rig,
+                                         const KinematicModel& model, const ModelFit& fit,
+                                         const ReprojectionObjectiveOptions& options) {
+  std::vector<double> errors;
+  int64_t count = 0;
+  ForEachReprojection(observations, rig, model, fit, options, &count,
+                      [&](const Detection2D&, double e) { errors.push_back(e); });
+  return errors;
+}
+
+double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, double floor_px) {
+  if (!(median_factor > 0) || !(floor_px > 0))
+    HB_THROW("AdaptiveHuberPx: median_factor = ", median_factor, ", floor_px = ", floor_px,
+             "; both must be > 0");
+  if (errors_px.empty()) return floor_px;
+  const size_t mid = errors_px.size() / 2;
+  std::nth_element(errors_px.begin(), errors_px.begin() + mid, errors_px.end());
+  double median = errors_px[mid];
+  if (errors_px.size() % 2 == 0) {
+    median = 0.5 * (median + *std::max_element(errors_px.begin(), errors_px.begin() + mid));
+  }
+  return std::max(floor_px, median_factor * median);
 }
 
 }  // namespace hb

@@ -15,6 +15,7 @@
 // from the forward kinematics of the fit's row t with its scales and offsets.
 
 #include <cstdint>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/data.h"
@@ -70,5 +71,20 @@ inline bool UsesDetection(const Detection2D& d, const ReprojectionObjectiveOptio
 // huber_px <= 0 or offset_weight < 0.
 ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D&, const Rig&, const KinematicModel&,
                                                          const ModelFit& fit, const ReprojectionObjectiveOptions&);
+
+// The reprojection error norms (px) of the detections that take part in the
+// objective (UsesDetection, a model marker, projecting in front of the camera),
+// in (frame, camera, keypoint) order; frames with status kFailed are skipped.
+// Same checks and errors as EvaluateReprojectionObjective.
+std::vector<double> ReprojectionErrorsPx(const Observations2D&, const Rig&, const KinematicModel&,
+                                         const ModelFit& fit, const ReprojectionObjectiveOptions&);
+
+// A Huber threshold scaled to the data (Huber's M-estimation with a robust
+// scale): max(floor_px, median_factor x median(errors_px)), px. For 2D
+// Gaussian errors the median norm is 1.18 sigma, so a factor of 3 puts the
+// threshold at ~3.5 sigma: inliers get the squared loss, only the tail (outliers,
+// swaps) the linear one. Returns floor_px for no errors; throws hb::Error when
+// median_factor or floor_px is not > 0.
+double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, double floor_px);
 
 }  // namespace hb

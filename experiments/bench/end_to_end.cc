@@ -7,12 +7,16 @@
 //
 //   build/bench/bench_end_to_end --benchmark_filter=BSpline
 //
-// BM_TwoStageInit: the initialisation alone. BM_EndToEndBSpline/<knots>/<compress>:
+// BM_TwoStageInit: the initialisation alone. BM_EndToEndBSpline/<knots>/<compress>/<cholmod>/<adaptive>:
 // FitBSplineTrajectory from that initialisation with knot spacing <knots>
-// frames, residual compression on (1) or off (0), max_it iterations (0 = the
-// defaults; otherwise function_tolerance 1e-6), CHOLMOD (1) or Eigen's sparse Cholesky (0). Counters: mpjpe_mm (true
-// mean 3D marker error of the fit), init_mpjpe_mm (of the two-stage fit),
-// lm_iterations, paper_ratio (267 s / wall seconds of one fit).
+// frames, residual compression on (1) or off (0), CHOLMOD (1) or Eigen's
+// sparse Cholesky (0), the Huber threshold scaled to the initial errors (1,
+// the plugin's default) or the paper's 1 px (0); the other solver settings
+// at their defaults. BM_EndToEndBSplinePreviousDefaults: the reference, the
+// settings before the adaptive threshold. BM_EndToEndMethod: the whole plugin
+// (initialisation included). Counters: mpjpe_mm (true mean 3D marker error
+// of the fit), init_mpjpe_mm (of the two-stage fit), lm_iterations,
+// paper_ratio (267 s / wall seconds of one fit), huber_px.
 
 #include <benchmark/benchmark.h>
 
@@ -21,6 +25,7 @@
 #include "core/random.h"
 #include "experiments/yaml_config.h"
 #include "methods/end_to_end.h"
+#include "methods/reprojection_objective.h"
 #include "methods/two_stage.h"
 #include "synthetic/detector_error.h"
 #include "synthetic/rigs.h"
@@ -96,42 +101,93 @@ void BM_TwoStageInit(benchmark::State& state) {
 }
 BENCHMARK(BM_TwoStageInit)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
-void BM_EndToEndBSpline(benchmark::State& state) {
-  const Fixture& f = F();
-  BSplineTrajectoryOptions options;
-  options.knot_spacing_frames = static_cast<double>(state.range(0));
-  options.compress_residuals = state.range(1) != 0;
-  if (state.range(2) > 0) {
-    options.max_iterations = static_cast<int>(state.range(2));
-    options.function_tolerance = 1e-6;  // Ceres's default: run to max_it or convergence
+// The objective with the Huber threshold of EndToEndOptions: adaptive (the
+// plugin's default, from the initial fit's errors) or the paper's fixed 1 px.
+ReprojectionObjectiveOptions Objective(const Fixture& f, bool adaptive) {
+  ReprojectionObjectiveOptions objective;
+  if (adaptive) {
+    const EndToEndOptions defaults;
+    objective.huber_px = AdaptiveHuberPx(
+        ReprojectionErrorsPx(f.observations, f.trial.rig, *f.model, f.init, objective),
+        defaults.huber_median_factor, defaults.huber_px);
   }
-  options.sparse_library = state.range(3) ? "suite_sparse" : "eigen_sparse";
-  ModelFit fit;
-  for (auto _ : state) {
-    fit = FitBSplineTrajectory(f.observations, f.trial.rig, *f.model, f.init,
-                               ReprojectionObjectiveOptions(), options);
-    benchmark::DoNotOptimize(fit.coordinates.data());
-  }
+  return objective;
+}
+
+void Report(benchmark::State& state, const Fixture& f, const ModelFit& fit, double huber_px) {
   state.counters["mpjpe_mm"] = f.MpjpeMm(fit);
   state.counters["init_mpjpe_mm"] = f.MpjpeMm(f.init);
   state.counters["lm_iterations"] = fit.summary.iterations;
   state.counters["paper_ratio"] = kPaperSeconds / fit.summary.seconds;
   state.counters["final_cost"] = fit.summary.final_cost;
+  state.counters["huber_px"] = huber_px;
   state.SetLabel(fit.summary.converged ? "converged" : "not converged");
 }
+
+// FitBSplineTrajectory at the default solver settings, from the two-stage fit.
+void BM_EndToEndBSpline(benchmark::State& state) {
+  const Fixture& f = F();
+  BSplineTrajectoryOptions options;
+  options.knot_spacing_frames = static_cast<double>(state.range(0));
+  options.compress_residuals = state.range(1) != 0;
+  options.sparse_library = state.range(2) ? "suite_sparse" : "eigen_sparse";
+  const ReprojectionObjectiveOptions objective = Objective(f, state.range(3) != 0);
+  ModelFit fit;
+  for (auto _ : state) {
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, *f.model, f.init, objective, options);
+    benchmark::DoNotOptimize(fit.coordinates.data());
+  }
+  Report(state, f, fit, objective.huber_px);
+}
 BENCHMARK(BM_EndToEndBSpline)
-    ->ArgNames({"knots", "compress", "max_it", "cholmod"})
-    ->Args({3, 1, 0, 0})
+    ->ArgNames({"knots", "compress", "cholmod", "adaptive_huber"})
+    ->Args({5, 1, 0, 1})  // the defaults
+    ->Args({5, 1, 1, 1})
+    ->Args({5, 0, 0, 1})
     ->Args({3, 1, 0, 1})
-    ->Args({3, 0, 0, 0})
-    ->Args({1, 1, 0, 0})
-    ->Args({2, 1, 0, 0})
+    ->Args({8, 1, 0, 1})
     ->Args({5, 1, 0, 0})
-    ->Args({3, 1, 10, 0})
-    ->Args({3, 1, 60, 0})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
+
+// The reference in the same run: the defaults before the adaptive Huber
+// threshold (knots every 3 frames, Huber 1 px, at most 30 iterations,
+// function tolerance 1e-4).
+void BM_EndToEndBSplinePreviousDefaults(benchmark::State& state) {
+  const Fixture& f = F();
+  BSplineTrajectoryOptions options;
+  options.knot_spacing_frames = 3;
+  options.max_iterations = 30;
+  options.function_tolerance = 1e-4;
+  const ReprojectionObjectiveOptions objective = Objective(f, false);
+  ModelFit fit;
+  for (auto _ : state) {
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, *f.model, f.init, objective, options);
+    benchmark::DoNotOptimize(fit.coordinates.data());
+  }
+  Report(state, f, fit, objective.huber_px);
+}
+BENCHMARK(BM_EndToEndBSplinePreviousDefaults)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// The whole `end_to_end` plugin as the runner calls it: two-stage
+// initialisation, adaptive Huber threshold, B-spline fit, reconstruction.
+void BM_EndToEndMethod(benchmark::State& state) {
+  const Fixture& f = F();
+  const EndToEndMethod method{EndToEndOptions()};
+  MethodInput input;
+  input.observations = &f.observations;
+  input.rig = &f.trial.rig;
+  input.model = f.model.get();
+  double seconds = 0;
+  for (auto _ : state) {
+    const Reconstruction r = method.Reconstruct(input);
+    seconds = r.summary.seconds;
+    benchmark::DoNotOptimize(r.keypoints_in_world.at(0, 0).data());
+  }
+  state.counters["paper_ratio"] = kPaperSeconds / seconds;
+}
+BENCHMARK(BM_EndToEndMethod)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 }  // namespace
 }  // namespace hb

@@ -359,6 +359,12 @@ TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
   EXPECT_LT(sum / (30 * 28), 3e-3) << r.summary.message;
   EXPECT_EQ(r.joint_names.size(), 34u);
   EXPECT_THAT(r.summary.message, HasSubstr("two_stage"));
+  // The Huber threshold scaled to the initial fit's errors (1 px noise:
+  // median ~1.2 px, x 3) and said in the summary.
+  EXPECT_THAT(r.summary.message, HasSubstr("x median initial error"));
+  EndToEndOptions fixed;
+  fixed.huber_median_factor = 0;
+  EXPECT_THAT(EndToEndMethod(fixed).Reconstruct(input).summary.message, HasSubstr("huber 1 px;"));
   MethodInput missing = input;
   missing.model = nullptr;
   EXPECT_THAT(ErrorOf([&] { method.Reconstruct(missing); }), HasSubstr("kinematic model"));

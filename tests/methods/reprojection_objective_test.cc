@@ -133,5 +133,38 @@ TEST_F(ReprojectionObjectiveTest, BadInput) {
                Error);
 }
 
+TEST_F(ReprojectionObjectiveTest, ErrorsOfTheDetectionsInTheObjective) {
+  // The two detections of the fixture, in (frame, camera, keypoint) order.
+  std::vector<double> e = ReprojectionErrorsPx(observations_, rig_, model_, fit_, {});
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_NEAR(e[0], 0.5, 1e-9);
+  EXPECT_NEAR(e[1], 5.0, 1e-9);
+  ReprojectionObjectiveOptions options;
+  options.min_confidence = 0.6;
+  e = ReprojectionErrorsPx(observations_, rig_, model_, fit_, options);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_NEAR(e[0], 0.5, 1e-9);
+  fit_.frame_status[0] = PointStatus::kFailed;
+  e = ReprojectionErrorsPx(observations_, rig_, model_, fit_, {});
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_NEAR(e[0], 5.0, 1e-9);
+}
+
+TEST(AdaptiveHuberPx, MedianTimesFactorWithAFloor) {
+  EXPECT_DOUBLE_EQ(AdaptiveHuberPx({4, 1, 2}, 3, 1), 6);        // median 2
+  EXPECT_DOUBLE_EQ(AdaptiveHuberPx({4, 1, 2, 3}, 2, 1), 5);     // median 2.5
+  EXPECT_DOUBLE_EQ(AdaptiveHuberPx({0.1, 0.2, 0.3}, 3, 1), 1);  // floor
+  EXPECT_DOUBLE_EQ(AdaptiveHuberPx({}, 3, 1.5), 1.5);           // no data: the floor
+  // An outlier moves the mean, not the median.
+  EXPECT_DOUBLE_EQ(AdaptiveHuberPx({1, 2, 3, 1000, 2}, 3, 1), 6);
+  try {
+    AdaptiveHuberPx({1, 2}, 0, 1);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("median_factor = 0"));
+  }
+  EXPECT_THROW(AdaptiveHuberPx({1, 2}, 3, 0), Error);
+}
+
 }  // namespace
 }  // namespace hb
