@@ -119,8 +119,31 @@ std::vector<std::string> MethodOrder(const std::vector<TaskRecord>& records, con
   return order;
 }
 
-Table2Options MakeTableOptions(const RecordedConfig& config, const ReportOptions& options) {
+// The GC column: GC_10 (the paper's) when the tasks have it, else the
+// largest GC threshold they have (an experiment's gc_thresholds_px need not
+// contain 10); "" when they have none (BuildTable2 then names what exists).
+std::string ChooseGcMetric(const std::vector<TaskRecord>& records) {
+  std::set<std::string> names;
+  for (const TaskRecord& r : records)
+    for (const auto& [name, value] : r.metrics) names.insert(name);
+  if (names.count("gc_10px") || names.empty()) return "gc_10px";
+  std::string best;
+  double best_px = -1;
+  for (const std::string& n : names) {
+    if (n.rfind("gc_", 0) != 0 || n.size() < 6 || n.substr(n.size() - 2) != "px") continue;
+    char* end = nullptr;
+    const std::string number = n.substr(3, n.size() - 5);
+    const double px = std::strtod(number.c_str(), &end);
+    if (end == number.c_str() || *end != '\0') continue;
+    if (px > best_px) best_px = px, best = n;
+  }
+  return best.empty() ? "gc_10px" : best;
+}
+
+Table2Options MakeTableOptions(const RecordedConfig& config, const ReportOptions& options,
+                               const std::vector<TaskRecord>& records) {
   Table2Options t;
+  t.gc_metric = ChooseGcMetric(records);
   t.baseline = options.baseline.empty() ? config.baseline : options.baseline;
   t.tests = options.tests.empty() ? config.tests : options.tests;
   if (options.tests.empty() && config.baseline.empty() && config.tests.empty()) t.tests = {"paired_t"};
@@ -143,8 +166,11 @@ Context Load(const std::string& results_path, const ReportOptions& options) {
   ctx.file = std::make_unique<ResultFile>(ResultFile::Open(results_path));
   ctx.config = ReadRecordedConfig(*ctx.file);
   ctx.records = ReadTaskRecords(*ctx.file);
-  ctx.table = BuildTable2(ctx.records, MakeTableOptions(ctx.config, options),
-                          fs::path(results_path).filename().string());
+  const Table2Options table_options = MakeTableOptions(ctx.config, options, ctx.records);
+  ctx.table = BuildTable2(ctx.records, table_options, fs::path(results_path).filename().string());
+  if (table_options.gc_metric != "gc_10px")
+    ctx.table.notes.push_back("GC column: the tasks have no GC at 10 px (metrics.gc_thresholds_px), so it is " +
+                              table_options.gc_metric + ", the largest threshold they have");
   return ctx;
 }
 
@@ -335,7 +361,9 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
 // Metrics against the swept value (error against detector noise).
 void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary* summary) {
   std::vector<std::pair<std::string, std::string>> metrics = {
-      {"pixel_mpjpe_mm", "pixel-derived MPJPE (mm)"}, {"gc_10px", "GC q(10 px, 0.5) (fraction)"}};
+      {"pixel_mpjpe_mm", "pixel-derived MPJPE (mm)"}};
+  const std::string gc = ChooseGcMetric(ctx.records);
+  metrics.push_back({gc, "GC q(" + gc.substr(3, gc.size() - 5) + " px, 0.5) (fraction)"});
   if (ctx.table.has_ground_truth) metrics.push_back({"true_mpjpe_hand_mm", "true MPJPE, hand (mm)"});
   Figure fig;
   fig.columns = static_cast<int>(metrics.size());
@@ -351,8 +379,8 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
     p.title = label.substr(0, label.find(" ("));
     p.x_axis.label = axis + UnitOfName(axis);
     p.y_axis.label = label;
-    if (metric == "gc_10px") p.y_axis.min = 0, p.y_axis.max = 1;
-    p.legend = metric == "gc_10px" ? "lower left" : "upper left";
+    if (metric == gc) p.y_axis.min = 0, p.y_axis.max = 1;
+    p.legend = metric == gc ? "lower left" : "upper left";
     for (const SweepSeries& s : series) {
       const size_t m = std::find(order.begin(), order.end(), s.method) - order.begin();
       Series line;

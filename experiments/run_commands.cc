@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/version.h"
+#include "experiments/effective_config.h"
 #include "experiments/synthetic_source.h"
 #include "experiments/yaml_config.h"
 #include "synthetic/motions.h"
@@ -179,6 +180,7 @@ void SynthCommand(const std::string& config, const std::string& out_path,
     ResultFile out = ResultFile::Create(tmp);
     out.WriteMeta({spec.root.ToYaml(), spec.seed, StrCat(HandbenchVersion(), " (git ",
                    GitRevision(), ")"), DependencyVersions(), "dataset"});
+    out.WriteEffectiveConfig(EffectiveExperimentYaml(spec));
     bool rig_written = false;
     std::set<std::string> done_trials, done_detections;
     for (const TaskSpec& t : expanded.tasks) {

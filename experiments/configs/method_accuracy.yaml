@@ -2,6 +2,9 @@
 # rig, 4 subjects x 2 trials of the letter A, occlusion from the model's
 # geoms) from near noise-free detections and from rtm_hand5-like detections
 # (heavy tails, outliers, swaps, dropouts, occlusion-dependent confidence).
+# Each at the synthetic tremor's default amplitude (0.2 deg, 8-12 Hz) and
+# without it: the temporal smoothing of two_stage and end_to_end is not
+# meant to follow tremor, so only without it can they be exact.
 # The table it gives is in docs/methods/accuracy.md.
 # Run: handbench run experiments/configs/method_accuracy.yaml -o method_accuracy -j 2
 name: method_accuracy
@@ -26,6 +29,8 @@ methods:
 metrics:
   gc_thresholds_px: [5, 10]
   confidence_threshold: 0.5
+sweep:
+  data.tremor_amplitude_deg: [0.2, 0]
 compare:
   baseline: two_stage
   tests: [paired_t, wilcoxon]

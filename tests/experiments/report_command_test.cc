@@ -246,6 +246,45 @@ TEST(Report, FailedTasksAndMissingTrialsAreReported) {
 }
 
 
+// metrics.gc_thresholds_px without 10: the GC column is the largest threshold
+// the tasks have, said in the caption, the header and the notes.
+TEST(Report, GcColumnFallsBackToTheLargestThreshold) {
+  testing::TempDir dir;
+  const std::string path = dir.File("results.h5");
+  {
+    ResultFile f = ResultFile::Create(path);
+    RunMetadata meta;
+    meta.config_yaml = "name: x\ncompare: {baseline: a}\nmethods:\n"
+                       "  - {name: a, plugin: dlt}\n  - {name: b, plugin: dlt}\n";
+    meta.kind = "results";
+    f.WriteMeta(meta);
+    for (int t = 0; t < 3; ++t) {
+      for (const char* m : {"a", "b"}) {
+        TaskRecord r;
+        r.id = StrCat("t", t, m);
+        r.trial_id = StrCat("s0", t, "_A_1");
+        r.subject = StrCat("s0", t);
+        r.detector = "det";
+        r.method = m;
+        r.status = "ok";
+        r.metrics = {{"gc_1px", 0.1 * t}, {"gc_2.5px", 0.4 + 0.1 * t + (m[0] == 'b' ? 0.1 : 0)},
+                     {"pixel_mpjpe_mm", 5.0 - t}};
+        f.WriteTaskRecord(r);
+      }
+    }
+  }
+  ReportOptions o;
+  o.out_dir = dir.File("out");
+  o.overlays = false;
+  std::ostringstream log;
+  WriteReport(path, o, log);
+  const std::string md = testing::ReadFile(o.out_dir + "/table2.md");
+  EXPECT_THAT(md, HasSubstr("GC q(2.5, 0.5)"));
+  EXPECT_THAT(md, HasSubstr("geometric consistency q(2.5 px, 0.5)"));
+  EXPECT_THAT(md, HasSubstr("the tasks have no GC at 10 px"));
+  EXPECT_THAT(md, HasSubstr("0.500 ± 0.100"));  // a: 0.4, 0.5, 0.6
+}
+
 // A hand-made sweep: the error-against-noise figure, x = the swept value.
 TEST(Report, SweepGivesTheErrorAgainstNoiseFigure) {
   testing::TempDir dir;

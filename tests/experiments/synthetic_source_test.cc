@@ -127,6 +127,9 @@ TEST(SynthCommand, SameConfigAndSeedGiveByteIdenticalDatasets) {
   EXPECT_EQ(testing::ReadFile(dir.File("a.h5")), testing::ReadFile(dir.File("b.h5")));
   const ResultFile f = ResultFile::Open(dir.File("a.h5"));
   EXPECT_EQ(f.ReadMeta().kind, "dataset");
+  // The experiment with its defaults filled in, next to the file as written.
+  EXPECT_NE(f.ReadEffectiveConfig().find("tremor_amplitude_deg: 0.2"), std::string::npos)
+      << f.ReadEffectiveConfig();
   const Trial t = f.ReadTrial("s01_B_1");
   EXPECT_EQ(t.observations.size(), 2u);
   EXPECT_TRUE(t.ground_truth.has_value());

@@ -255,7 +255,12 @@ TEST(FitBSplineTrajectory, FramesWithoutDetectionsAreInterpolated) {
   for (int t = 10; t < 13; ++t)
     for (int c = 0; c < 8; ++c)
       for (int j = 0; j < 28; ++j) s.observations.SetMissing(t, c, j);
-  const ModelFit fit = Fit(s, PerturbedInit(s, 0.01));
+  // From this deliberately poor start (a drift of 0.04 rad on every
+  // coordinate, wrong scales) the solve needs more than the default 20
+  // iterations, which are sized for the two-stage initialisation.
+  BSplineTrajectoryOptions options;
+  options.max_iterations = 100;
+  const ModelFit fit = Fit(s, PerturbedInit(s, 0.01), options);
   for (int t = 0; t < 24; ++t) {
     EXPECT_EQ(fit.frame_status[t], t >= 10 && t < 13 ? PointStatus::kInterpolated : PointStatus::kValid) << t;
     EXPECT_TRUE(fit.coordinates.row(t).allFinite()) << t;
@@ -268,7 +273,9 @@ TEST(FitBSplineTrajectory, CameraWithoutDetections) {
   Synthetic s = MakeSynthetic(20, 0, false);
   for (int t = 0; t < 20; ++t)
     for (int j = 0; j < 28; ++j) s.observations.SetMissing(t, 3, j);
-  const ModelFit fit = Fit(s, PerturbedInit(s, 0.01));
+  BSplineTrajectoryOptions options;
+  options.max_iterations = 100;  // a poor start, as above
+  const ModelFit fit = Fit(s, PerturbedInit(s, 0.01), options);
   EXPECT_LT(MarkerError(fit, s).second, 1e-3);
   for (PointStatus st : fit.frame_status) EXPECT_EQ(st, PointStatus::kValid);
 }
