@@ -208,7 +208,12 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
   }
   table.metrics.push_back({options.mpjpe_metric, "MPJPE (mm)", "mm"});
   std::string gc_header = "GC q(10, 0.5)";
-  if (options.gc_metric != "gc_10px") gc_header = "GC " + options.gc_metric;
+  if (options.gc_metric != "gc_10px") {
+    // "gc_5px" -> "GC q(5, 0.5)"; any other name as it is.
+    const std::string& m = options.gc_metric;
+    const bool px_name = m.rfind("gc_", 0) == 0 && m.size() > 5 && m.substr(m.size() - 2) == "px";
+    gc_header = px_name ? "GC q(" + m.substr(3, m.size() - 5) + ", 0.5)" : "GC " + m;
+  }
   table.metrics.push_back({options.gc_metric, gc_header, "fraction"});
   table.has_ground_truth = ok_metrics.count(options.true_mpjpe_metric) > 0;
   if (table.has_ground_truth) {
@@ -522,11 +527,21 @@ std::string RowLabel(const Table2Row& row) {
   return row.sweep_label.empty() ? row.detector : row.detector + " (" + row.sweep_label + ")";
 }
 
+// "q(10 px, 0.5)" for the table's GC column (gc_<d>px), else its name.
+std::string GcCaption(const Table2& t) {
+  for (const Table2Metric& m : t.metrics) {
+    const std::string& n = m.name;
+    if (n.rfind("gc_", 0) == 0 && n.size() > 5 && n.substr(n.size() - 2) == "px")
+      return "q(" + n.substr(3, n.size() - 5) + " px, 0.5)";
+  }
+  return "q(10 px, 0.5)";
+}
+
 std::string Caption(const Table2& t) {
   std::string s = StrCat(
       "Table II: ", Join(t.others, ", "), " against the baseline ", t.baseline,
       " per detector. MPJPE: the paper's pixel-derived MPJPE (G.2, median over cameras), mm; "
-      "GC: geometric consistency q(10 px, 0.5) (G.1)");
+      "GC: geometric consistency ", GcCaption(t), " (G.1)");
   if (t.has_ground_truth) s += "; true MPJPE: 3D error of the 21 hand keypoints against ground truth, mm";
   s += ". Values: mean ± sd over the paired trials; Δ = other − baseline (GC: relative change, %); "
        "n = trials where both tasks succeeded; failed = failed tasks.";
