@@ -377,6 +377,39 @@ TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
   EXPECT_THAT(ErrorOf([&] { method.Reconstruct(missing); }), HasSubstr("kinematic model"));
 }
 
+// The plugin with trajectory: mlp (paper F): the same initialisation and
+// Huber threshold as bspline, a reconstruction with every frame valid, the
+// cost lowered from the initial trajectory's, and the same seed giving the
+// same numbers.
+TEST(EndToEndMethod, MlpTrajectoryThroughThePlugin) {
+  const Synthetic s = MakeSynthetic(30, 1, false);
+  MethodInput input;
+  input.observations = &s.observations;
+  input.rig = &s.rig;
+  input.model = &Model();
+  input.seed = 11;
+  EndToEndOptions options;
+  options.trajectory = "mlp";
+  options.mlp_hidden_widths = {64, 64};
+  options.mlp_iterations = 300;
+  const EndToEndMethod method{options};
+  const Reconstruction r = method.Reconstruct(input);
+  ASSERT_EQ(r.keypoints_in_world.num_frames(), 30);
+  double sum = 0;
+  for (int t = 0; t < 30; ++t)
+    for (int j = 0; j < 28; ++j) {
+      ASSERT_EQ(r.status(t, j), PointStatus::kValid) << t << " " << j;
+      sum += (r.keypoints_in_world.at(t, j) - s.markers.row(t * 28 + j).transpose()).norm();
+    }
+  // 1 px noise, a small network and few iterations: measured 0.59 mm.
+  EXPECT_LT(sum / (30 * 28), 1.5e-3) << r.summary.message;
+  EXPECT_THAT(r.summary.message, HasSubstr("x median initial error"));
+  EXPECT_LT(r.summary.final_cost, r.summary.initial_cost) << r.summary.message;
+  const Reconstruction again = method.Reconstruct(input);
+  for (int t = 0; t < 30; ++t)
+    for (int j = 0; j < 28; ++j) EXPECT_EQ(again.keypoints_in_world.at(t, j), r.keypoints_in_world.at(t, j));
+}
+
 TEST(EndToEndOptions, FieldsAndRules) {
   EndToEndOptions options;
   EXPECT_EQ(options.BSpline().knot_spacing_frames, BSplineTrajectoryOptions().knot_spacing_frames);
