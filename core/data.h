@@ -14,6 +14,7 @@
 
 #include "core/camera.h"
 #include "core/keypoint_set.h"
+#include "core/kinematics.h"
 
 namespace hb {
 
@@ -93,7 +94,12 @@ class Points3D {
 struct GroundTruth {
   Points3D keypoints_in_world;                 // [T][J], metres
   std::vector<std::string> joint_names;        // Q coordinate names
-  std::vector<double> joint_angles;            // [T][Q] row-major, radians (metres for slides)
+  // [Q] what each coordinate is (hinge angle, slide, free-joint position or
+  // rotation, ball rotation; core/kinematics.h), parallel to joint_names;
+  // empty = unknown (files written before kinds were stored).
+  std::vector<CoordinateKind> joint_kinds;
+  // [T][Q] row-major, radians (metres for slides and free positions).
+  std::vector<double> joint_angles;
   std::vector<std::string> scale_group_names;  // S
   std::vector<double> scales;                  // [S], dimensionless
   std::vector<double> marker_offsets_m;        // [J][3], metres, in the marker's body frame
@@ -149,7 +155,10 @@ struct Reconstruction {
   std::vector<PointStatus> point_status;    // [T][J]
   std::vector<double> point_confidence;     // [T][J] in [0, 1] (empty if the method has none)
   std::vector<std::string> joint_names;     // Q (empty for triangulation-only methods)
-  std::vector<double> joint_angles;         // [T][Q]
+  // [Q] kind of each coordinate, parallel to joint_names (core/kinematics.h);
+  // empty = unknown (files written before kinds were stored).
+  std::vector<CoordinateKind> joint_kinds;
+  std::vector<double> joint_angles;         // [T][Q], rad (m for slides, free positions)
   std::vector<std::string> scale_group_names;
   std::vector<double> scales;               // [S]
   std::vector<double> marker_offsets_m;     // [J][3]

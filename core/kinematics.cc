@@ -19,6 +19,10 @@ namespace hb {
 
 namespace {
 
+constexpr CoordinateKind kAllCoordinateKinds[] = {
+    CoordinateKind::kHinge, CoordinateKind::kSlide, CoordinateKind::kFreePosition,
+    CoordinateKind::kFreeRotation, CoordinateKind::kBallRotation};
+
 Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
   Eigen::Matrix3d h;
   h << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -54,6 +58,35 @@ const char* JointKindName(JointKind kind) {
     case JointKind::kHinge: return "hinge";
   }
   return "?";
+}
+
+const char* CoordinateKindName(CoordinateKind kind) {
+  switch (kind) {
+    case CoordinateKind::kHinge: return "hinge";
+    case CoordinateKind::kSlide: return "slide";
+    case CoordinateKind::kFreePosition: return "free_position";
+    case CoordinateKind::kFreeRotation: return "free_rotation";
+    case CoordinateKind::kBallRotation: return "ball_rotation";
+  }
+  return "?";
+}
+
+std::optional<CoordinateKind> CoordinateKindFromName(const std::string& name) {
+  for (CoordinateKind kind : kAllCoordinateKinds)
+    if (name == CoordinateKindName(kind)) return kind;
+  return std::nullopt;
+}
+
+std::vector<std::string> CoordinateKindNames() {
+  std::vector<std::string> names;
+  for (CoordinateKind kind : kAllCoordinateKinds) names.push_back(CoordinateKindName(kind));
+  return names;
+}
+
+CoordinateUnit CoordinateKindUnit(CoordinateKind kind) {
+  return kind == CoordinateKind::kSlide || kind == CoordinateKind::kFreePosition
+             ? CoordinateUnit::kMetre
+             : CoordinateUnit::kRadian;
 }
 
 Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& r) {
@@ -179,7 +212,10 @@ void KinematicModel::Build(const MarkerMap& map) {
         c.name = joint.name + suffix[k];
         c.joint = j;
         c.component = free ? k : k - 3;
-        c.unit = k < 3 ? CoordinateUnit::kMetre : CoordinateUnit::kRadian;
+        c.kind = !free   ? CoordinateKind::kBallRotation
+                 : k < 3 ? CoordinateKind::kFreePosition
+                         : CoordinateKind::kFreeRotation;
+        c.unit = CoordinateKindUnit(c.kind);
         c.neutral = k < 3 ? m->qpos0[adr + k] : aa[k - 3];
         coordinates_.push_back(c);
       }
@@ -188,7 +224,8 @@ void KinematicModel::Build(const MarkerMap& map) {
       Coordinate c;
       c.name = joint.name;
       c.joint = j;
-      c.unit = joint.kind == JointKind::kHinge ? CoordinateUnit::kRadian : CoordinateUnit::kMetre;
+      c.kind = joint.kind == JointKind::kHinge ? CoordinateKind::kHinge : CoordinateKind::kSlide;
+      c.unit = CoordinateKindUnit(c.kind);
       c.limited = joint.limited;
       c.lower = joint.lower;
       c.upper = joint.upper;

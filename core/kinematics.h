@@ -31,6 +31,7 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,12 +74,33 @@ struct JointCoupling {
 
 enum class CoordinateUnit { kRadian, kMetre };
 
+// What a coordinate is, from the MuJoCo joint type (set by the loader), so
+// that consumers (the joint-angle metric, stored results) need not guess it
+// from the name:
+enum class CoordinateKind {
+  kHinge,         // angle of a hinge joint, radians (an anatomical joint angle)
+  kSlide,         // displacement of a slide joint, metres
+  kFreePosition,  // free joint: body position in world (_tx _ty _tz), metres
+  kFreeRotation,  // free joint: rotation-vector component (_rx _ry _rz), radians
+  kBallRotation,  // ball joint: rotation-vector component (_rx _ry _rz), radians
+};
+// "hinge", "slide", "free_position", "free_rotation", "ball_rotation" (the
+// strings stored in HDF5 results; docs/hdf5_schema.md).
+const char* CoordinateKindName(CoordinateKind kind);
+// The inverse of CoordinateKindName; std::nullopt for any other string.
+std::optional<CoordinateKind> CoordinateKindFromName(const std::string& name);
+// Every kind's name, in enum order (for error messages).
+std::vector<std::string> CoordinateKindNames();
+// The unit of a kind's values: metres for kSlide and kFreePosition, else radians.
+CoordinateUnit CoordinateKindUnit(CoordinateKind kind);
+
 // One entry of the coordinate vector.
 struct Coordinate {
   std::string name;     // see the file comment
   int joint = 0;        // joint index
   int component = 0;    // free: 0..5 (tx ty tz rx ry rz); ball: 0..2; hinge/slide: 0
-  CoordinateUnit unit = CoordinateUnit::kRadian;
+  CoordinateKind kind = CoordinateKind::kHinge;   // from the joint type (see CoordinateKind)
+  CoordinateUnit unit = CoordinateUnit::kRadian;  // = CoordinateKindUnit(kind)
   bool limited = false;
   double lower = -INFINITY;  // SI (rad or m)
   double upper = INFINITY;

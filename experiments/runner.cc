@@ -147,28 +147,6 @@ std::string MetricName(const std::string& prefix, double d_px) {
   return StrCat(prefix, "_", FormatDouble(d_px), "px");
 }
 
-// The ground truth without the coordinates of free and ball joints (names
-// ending in _tx, _ty, _tz, _rx, _ry, _rz; core/kinematics.h).
-GroundTruth WithoutPoseCoordinates(const GroundTruth& truth) {
-  static const char* kSuffixes[] = {"_tx", "_ty", "_tz", "_rx", "_ry", "_rz"};
-  std::vector<int> keep;
-  for (size_t q = 0; q < truth.joint_names.size(); ++q) {
-    const std::string& n = truth.joint_names[q];
-    bool pose = false;
-    for (const char* suffix : kSuffixes)
-      pose = pose || (n.size() > 3 && n.compare(n.size() - 3, 3, suffix) == 0);
-    if (!pose) keep.push_back(static_cast<int>(q));
-  }
-  GroundTruth out;
-  const size_t Q = truth.joint_names.size();
-  const size_t T = Q ? truth.joint_angles.size() / Q : 0;
-  for (int q : keep) out.joint_names.push_back(truth.joint_names[q]);
-  out.joint_angles.reserve(T * keep.size());
-  for (size_t t = 0; t < T; ++t)
-    for (int q : keep) out.joint_angles.push_back(truth.joint_angles[t * Q + q]);
-  return out;
-}
-
 // Computes a task's metrics from its reconstruction (and, when the trial has
 // it, ground truth). Metrics that cannot be computed are left out and
 // explained in the notes.
@@ -201,18 +179,16 @@ void ComputeMetrics(const ExperimentSpec& point, const Trial& trial, const Obser
       record->metrics.emplace_back("procrustes_mpjpe_hand_mm", pa.mean_mm);
     // Model-based methods: joint angles and scales against the ground truth's.
     if (!rec.joint_names.empty()) {
-      // Hinge/slide coordinates only: the free root's position and rotation
-      // vector (and ball joints' rotation vectors), named <joint>_tx ... _rz,
-      // are poses, not joint angles (metres would be read as radians).
-      const GroundTruth angles = WithoutPoseCoordinates(*trial.ground_truth);
-      const JointAngleResult ja = JointAngleRmse(rec, angles);
+      // Hinge coordinates only (by kind; JointAngleRmse): the free root's
+      // position and rotation vector are poses, not joint angles.
+      const JointAngleResult ja = JointAngleRmse(rec, *trial.ground_truth);
       if (ja.status == MetricStatus::kOk) {
         record->metrics.emplace_back("joint_angle_rmse_deg", ja.rmse_deg);
         for (const JointGroupError& g : ja.groups)
           if (g.status == MetricStatus::kOk)
             record->metrics.emplace_back("joint_angle_rmse_" + g.name + "_deg", g.rmse_deg);
       }
-      record->notes.push_back("joint_angle_rmse: " + ja.counts.ToString());
+      record->notes.push_back("joint_angle_rmse: " + ja.counts.ToString() + "; " + ja.selection);
     }
     if (!rec.scale_group_names.empty()) {
       const ScaleErrorResult se = ScaleError(rec, *trial.ground_truth);

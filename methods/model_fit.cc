@@ -62,6 +62,7 @@ Reconstruction ModelFitToReconstruction(const KinematicModel& model, const Keypo
     }
   }
   r.joint_names = model.CoordinateNames();
+  for (const Coordinate& c : model.coordinates()) r.joint_kinds.push_back(c.kind);
   r.joint_angles.resize(static_cast<size_t>(T) * model.num_coordinates());
   for (int t = 0; t < T; ++t)
     for (int q = 0; q < model.num_coordinates(); ++q)

@@ -38,10 +38,10 @@ std::vector<int> MarkerIndexForKeypoints(const KinematicModel& model, const Keyp
 
 // keypoints_in_world from forward kinematics of every frame whose status is not
 // kFailed; point_status = the frame's status for keypoints with a marker, and
-// kNoMarker (NaN point) for keypoints without one; joint angles, scales,
-// offsets (per keypoint: the marker's offset, NaN for no_marker keypoints)
-// and the summary copied. Throws hb::Error when the fit's sizes do not match
-// the model.
+// kNoMarker (NaN point) for keypoints without one; joint angles (with the
+// model's coordinate names and kinds), scales, offsets (per keypoint: the
+// marker's offset, NaN for no_marker keypoints) and the summary copied.
+// Throws hb::Error when the fit's sizes do not match the model.
 Reconstruction ModelFitToReconstruction(const KinematicModel& model, const KeypointSet& keypoints,
                                         const ModelFit& fit);
 

@@ -182,6 +182,44 @@ std::string ReadString(hid_t obj, const std::string& name, const std::string& fn
   return v[0];
 }
 
+// Coordinate kinds as the strings of CoordinateKindName, attribute `name`
+// (written only when known, so that files without kinds stay as they were).
+void WriteCoordinateKinds(hid_t obj, const std::string& name,
+                          const std::vector<CoordinateKind>& kinds, size_t num_names,
+                          const std::string& where, const std::string& fname) {
+  if (kinds.empty()) {
+    if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+    return;
+  }
+  if (kinds.size() != num_names)
+    HB_THROW(fname, ": ", where, ": ", kinds.size(), " joint kinds for ", num_names,
+             " joint names (expected one per name, or none when unknown)");
+  std::vector<std::string> names;
+  for (CoordinateKind kind : kinds) names.push_back(CoordinateKindName(kind));
+  WriteStrings(obj, name, names, fname);
+}
+
+// The inverse; an absent attribute (files from before kinds were stored)
+// reads as an empty vector (unknown kinds).
+std::vector<CoordinateKind> ReadCoordinateKinds(hid_t obj, const std::string& name,
+                                                size_t num_names, const std::string& where,
+                                                const std::string& fname) {
+  if (H5Aexists(obj, name.c_str()) <= 0) return {};
+  const std::vector<std::string> names = ReadStrings(obj, name, fname);
+  if (names.size() != num_names)
+    HB_THROW(fname, ": ", where, ": attribute '", name, "' has ", names.size(), " entries for ",
+             num_names, " joint names");
+  std::vector<CoordinateKind> kinds;
+  for (size_t q = 0; q < names.size(); ++q) {
+    const std::optional<CoordinateKind> kind = CoordinateKindFromName(names[q]);
+    if (!kind)
+      HB_THROW(fname, ": ", where, ": attribute '", name, "' entry ", q, ": ",
+               UnknownNameMessage("coordinate kind", names[q], CoordinateKindNames()));
+    kinds.push_back(*kind);
+  }
+  return kinds;
+}
+
 template <typename T>
 T ReadNumber(hid_t obj, const std::string& name, const std::string& fname) {
   Handle attr = OpenAttr(obj, name, fname);
@@ -489,6 +527,8 @@ void ResultFile::WriteTrial(const Trial& trial) {
     WriteDataset(h.get(), "keypoints_in_world", {T, J, 3}, gt.keypoints_in_world.data().data(),
                  "m", path_);
     WriteStrings(h.get(), "joint_names", gt.joint_names, path_);
+    WriteCoordinateKinds(h.get(), "joint_kinds", gt.joint_kinds, gt.joint_names.size(),
+                         "trial '" + trial.id + "': ground truth", path_);
     const hsize_t Q = gt.joint_names.size();
     if (gt.joint_angles.size() != T * Q)
       HB_THROW(path_, ": trial '", trial.id, "': ground truth has ", gt.joint_angles.size(),
@@ -534,6 +574,8 @@ Trial ResultFile::ReadTrial(const std::string& trial_id) const {
     gt.keypoints_in_world = Points3D(dims[0], dims[1]);
     gt.keypoints_in_world.mutable_data() = std::move(kp);
     gt.joint_names = ReadStrings(h.get(), "joint_names", path_);
+    gt.joint_kinds = ReadCoordinateKinds(h.get(), "joint_kinds", gt.joint_names.size(),
+                                         tp + "/ground_truth", path_);
     gt.joint_angles = ReadDataset<double>(h.get(), "joint_angles", &dims, path_);
     gt.scale_group_names = ReadStrings(h.get(), "scale_group_names", path_);
     gt.scales = ReadDataset<double>(h.get(), "scales", &dims, path_);
@@ -615,6 +657,7 @@ void ResultFile::WriteReconstruction(const std::string& trial_id, const std::str
   WriteDataset(g.get(), "point_confidence", {r.point_confidence.empty() ? 0 : T, J},
                r.point_confidence.data(), "0..1", path_);
   WriteStrings(g.get(), "joint_names", r.joint_names, path_);
+  WriteCoordinateKinds(g.get(), "joint_kinds", r.joint_kinds, r.joint_names.size(), p, path_);
   const hsize_t Q = r.joint_names.size();
   WriteDataset(g.get(), "joint_angles", {Q ? T : 0, Q}, r.joint_angles.data(),
                "rad (m for translations)", path_);
@@ -652,6 +695,7 @@ Reconstruction ResultFile::ReadReconstruction(const std::string& trial_id,
   }
   r.point_confidence = ReadDataset<double>(g.get(), "point_confidence", nullptr, path_);
   r.joint_names = ReadStrings(g.get(), "joint_names", path_);
+  r.joint_kinds = ReadCoordinateKinds(g.get(), "joint_kinds", r.joint_names.size(), p, path_);
   r.joint_angles = ReadDataset<double>(g.get(), "joint_angles", nullptr, path_);
   r.scale_group_names = ReadStrings(g.get(), "scale_group_names", path_);
   r.scales = ReadDataset<double>(g.get(), "scales", nullptr, path_);

@@ -603,6 +603,91 @@ int FramesOf(const std::vector<double>& values, size_t num_names, const char* wh
 
 std::string PrefixGroup(const std::string& joint) { return joint.substr(0, joint.find('_')); }
 
+// Throws unless `kinds` is empty (unknown) or has one kind per name.
+void CheckKinds(const std::vector<CoordinateKind>& kinds, size_t num_names, const char* what) {
+  if (!kinds.empty() && kinds.size() != num_names)
+    HB_THROW("JointAngleRmse: ", what, " has ", kinds.size(), " joint kinds for ", num_names,
+             " joint names; expected one per name, or none when unknown");
+}
+
+// The fallback for data without kinds: free and ball joint coordinates are
+// named <joint>_tx _ty _tz _rx _ry _rz (core/kinematics.h).
+bool HasPoseSuffix(const std::string& name) {
+  static const char* kSuffixes[] = {"_tx", "_ty", "_tz", "_rx", "_ry", "_rz"};
+  for (const char* suffix : kSuffixes)
+    if (name.size() > 3 && name.compare(name.size() - 3, 3, suffix) == 0) return true;
+  return false;
+}
+
+// Which ground-truth coordinates are joint angles, and the note saying why.
+struct CoordinateSelection {
+  std::vector<size_t> selected;       // ground-truth indices, in order
+  std::vector<std::string> excluded;  // ground-truth names, in order
+  std::string note;
+};
+
+CoordinateSelection SelectJointAngles(const Reconstruction& reconstruction,
+                                      const GroundTruth& ground_truth) {
+  const std::vector<std::string>& gt_names = ground_truth.joint_names;
+  std::map<std::string, CoordinateKind> est_kind;
+  for (size_t q = 0; q < reconstruction.joint_kinds.size(); ++q)
+    est_kind[reconstruction.joint_names[q]] = reconstruction.joint_kinds[q];
+
+  CoordinateSelection out;
+  int from_truth = 0, from_estimate = 0, by_suffix = 0;
+  std::map<CoordinateKind, int> excluded_by_kind;
+  std::vector<std::string> excluded_by_suffix;
+  for (size_t q = 0; q < gt_names.size(); ++q) {
+    const auto est = est_kind.find(gt_names[q]);
+    bool joint_angle;
+    if (!ground_truth.joint_kinds.empty()) {
+      const CoordinateKind kind = ground_truth.joint_kinds[q];
+      if (est != est_kind.end() && est->second != kind)
+        HB_THROW("JointAngleRmse: coordinate '", gt_names[q], "' is ", CoordinateKindName(kind),
+                 " in the ground truth but ", CoordinateKindName(est->second),
+                 " in the reconstruction");
+      ++from_truth;
+      joint_angle = kind == CoordinateKind::kHinge;
+      if (!joint_angle) ++excluded_by_kind[kind];
+    } else if (est != est_kind.end()) {
+      ++from_estimate;
+      joint_angle = est->second == CoordinateKind::kHinge;
+      if (!joint_angle) ++excluded_by_kind[est->second];
+    } else {
+      ++by_suffix;
+      joint_angle = !HasPoseSuffix(gt_names[q]);
+      if (!joint_angle) excluded_by_suffix.push_back(gt_names[q]);
+    }
+    if (joint_angle) {
+      out.selected.push_back(q);
+    } else {
+      out.excluded.push_back(gt_names[q]);
+    }
+  }
+
+  // "joint angles: 28 of 34 coordinates, hinge by kind (from the ground
+  // truth); excluded 6: free_position 3, free_rotation 3".
+  std::vector<std::string> sources;
+  const bool mixed = (from_truth > 0) + (from_estimate > 0) + (by_suffix > 0) > 1;
+  auto source = [&](int n, const std::string& what) {
+    if (n > 0) sources.push_back(mixed ? StrCat(what, " for ", n) : what);
+  };
+  source(from_truth, "hinge by kind (from the ground truth)");
+  source(from_estimate, "hinge by kind (from the reconstruction)");
+  source(by_suffix, "kinds unknown: by name suffix");
+  std::vector<std::string> reasons;
+  for (const auto& [kind, n] : excluded_by_kind)
+    reasons.push_back(StrCat(CoordinateKindName(kind), " ", n));
+  if (!excluded_by_suffix.empty())
+    reasons.push_back(StrCat("named *_tx/_ty/_tz/_rx/_ry/_rz (free or ball joint pose) ",
+                             excluded_by_suffix.size(), " (", Join(excluded_by_suffix, ", "), ")"));
+  out.note =
+      StrCat("joint angles: ", out.selected.size(), " of ", gt_names.size(), " coordinates, ",
+             sources.empty() ? std::string("none") : Join(sources, ", "), "; excluded ",
+             out.excluded.size(), reasons.empty() ? std::string() : ": " + Join(reasons, ", "));
+  return out;
+}
+
 bool InGroup(const JointGroup& group, const std::string& joint) {
   for (const std::string& j : group.joints)
     if (j == joint) return true;
@@ -624,19 +709,31 @@ JointAngleResult JointAngleRmse(const Reconstruction& reconstruction,
   if (!est_names.empty() && est_frames != num_frames)
     HB_THROW("JointAngleRmse: the reconstruction has ", est_frames,
              " frames of joint angles but the ground truth has ", num_frames);
+  CheckKinds(ground_truth.joint_kinds, gt_names.size(), "the ground truth");
+  CheckKinds(reconstruction.joint_kinds, est_names.size(), "the reconstruction");
 
   std::map<std::string, int> est_index;
   for (size_t q = 0; q < est_names.size(); ++q) est_index[est_names[q]] = static_cast<int>(q);
 
   JointAngleResult result;
-  for (const std::string& name : est_names)
-    if (std::find(gt_names.begin(), gt_names.end(), name) == gt_names.end())
-      result.unmatched_joints.push_back(name);
+  // Only joint angles are candidates (see the header).
+  const CoordinateSelection selection = SelectJointAngles(reconstruction, ground_truth);
+  std::vector<std::string> selected_names;
+  for (size_t q : selection.selected) selected_names.push_back(gt_names[q]);
+  result.excluded_coordinates = selection.excluded;
+  result.selection = selection.note;
+  for (size_t q = 0; q < est_names.size(); ++q) {
+    const bool joint_angle = reconstruction.joint_kinds.empty()
+                                 ? !HasPoseSuffix(est_names[q])
+                                 : reconstruction.joint_kinds[q] == CoordinateKind::kHinge;
+    if (joint_angle && std::find(gt_names.begin(), gt_names.end(), est_names[q]) == gt_names.end())
+      result.unmatched_joints.push_back(est_names[q]);
+  }
 
   // Groups: explicit, or one per name prefix in ground-truth order.
   std::vector<JointGroup> effective = groups;
   if (effective.empty()) {
-    for (const std::string& name : gt_names) {
+    for (const std::string& name : selected_names) {
       const std::string prefix = PrefixGroup(name);
       auto it = std::find_if(effective.begin(), effective.end(),
                              [&](const JointGroup& g) { return g.name == prefix; });
@@ -648,13 +745,13 @@ JointAngleResult JointAngleRmse(const Reconstruction& reconstruction,
   for (const JointGroup& g : effective) {
     JointGroupError ge;
     ge.name = g.name;
-    for (const std::string& name : gt_names)
+    for (const std::string& name : selected_names)
       if (InGroup(g, name)) ge.joints.push_back(name);
     result.groups.push_back(std::move(ge));
   }
 
   double total_sq = 0;
-  for (size_t q = 0; q < gt_names.size(); ++q) {
+  for (size_t q : selection.selected) {
     const auto found = est_index.find(gt_names[q]);
     std::vector<size_t> member_of;
     for (size_t g = 0; g < effective.size(); ++g)

@@ -283,17 +283,35 @@ struct JointGroupError {
 
 struct JointAngleResult {
   MetricStatus status = MetricStatus::kNoUsablePoints;
-  PointCounts counts;   // over all ground-truth joints
+  PointCounts counts;   // over the ground-truth joint angles (frames x selected coordinates)
   double rmse_deg = 0;  // over every used (frame, joint)
   std::vector<JointGroupError> groups;
-  std::vector<std::string> unmatched_joints;  // reconstruction joints absent from ground truth
+  // Reconstruction joint angles (selected by the same rule) absent from the
+  // ground truth.
+  std::vector<std::string> unmatched_joints;
+  // Ground-truth coordinates that are not joint angles (see JointAngleRmse),
+  // in ground-truth order; they are not candidates and not in `counts`.
+  std::vector<std::string> excluded_coordinates;
+  // One line saying how the coordinates were selected and what was excluded
+  // and why, e.g. "joint angles: 28 of 34 coordinates, hinge by kind (from the
+  // ground truth); excluded 6: free_position 3, free_rotation 3".
+  std::string selection;
 };
 
-// Joint-angle RMSE in degrees, matching joints by name. `groups` empty: one
-// group per name prefix up to the first '_' ("thumb_cmc_flexion" -> "thumb").
-// Differences are wrapped to [-180, 180) degrees. Throws hb::Error when
-// the reconstruction's or ground truth's angle array does not match its names
-// and frame count.
+// Joint-angle RMSE in degrees over the coordinates that are angles of
+// anatomical joints, matching joints by name. A ground-truth coordinate is a
+// joint angle when its kind (GroundTruth::joint_kinds, else the
+// reconstruction's kind for the same name) is CoordinateKind::kHinge; slides,
+// free-joint positions and rotations and ball rotations are excluded. With
+// no kind known (files written before kinds were stored) the name-suffix rule
+// of core/kinematics.h applies: names ending in _tx _ty _tz _rx _ry _rz
+// (free and ball joints) are excluded, every other coordinate counts.
+// `groups` empty: one group per selected name's prefix up to the first '_'
+// ("thumb_cmc_flexion" -> "thumb"). Differences are wrapped to [-180, 180)
+// degrees. Throws hb::Error when the reconstruction's or ground truth's
+// angle array does not match its names and frame count, when a non-empty
+// kind vector does not have one kind per name, or when the two give the same
+// coordinate different kinds.
 JointAngleResult JointAngleRmse(const Reconstruction& reconstruction,
                                 const GroundTruth& ground_truth,
                                 const std::vector<JointGroup>& groups = {});

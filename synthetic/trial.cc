@@ -61,6 +61,7 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
   for (int t = 0; t < T; ++t)
     for (int j = 0; j < J; ++j) gt.keypoints_in_world.at(t, j) = markers.row(t * J + j).transpose();
   gt.joint_names = coords;
+  for (const Coordinate& c : model.coordinates()) gt.joint_kinds.push_back(c.kind);
   gt.joint_angles = motion.values;
   gt.scale_group_names = groups;
   gt.scales = out.subject.scales;

@@ -173,6 +173,32 @@ TEST(KinematicModel, DescriptionOfTestModel) {
   EXPECT_THAT(model.markers()[1].coordinates, ::testing::ElementsAre(0, 1, 2, 3, 4, 5, 6, 7));
 }
 
+// Every coordinate's kind comes from its MuJoCo joint type, not its name.
+TEST(KinematicModel, CoordinateKindsFollowJointTypes) {
+  const KinematicModel model = LoadTestModel();
+  std::vector<std::string> kinds;
+  std::vector<CoordinateUnit> units;
+  for (const Coordinate& c : model.coordinates()) {
+    kinds.push_back(CoordinateKindName(c.kind));
+    units.push_back(c.unit);
+  }
+  EXPECT_THAT(kinds, ::testing::ElementsAre("free_position", "free_position", "free_position",
+                                            "free_rotation", "free_rotation", "free_rotation",
+                                            "hinge", "hinge", "ball_rotation", "ball_rotation",
+                                            "ball_rotation", "slide"));
+  const CoordinateUnit m = CoordinateUnit::kMetre, rad = CoordinateUnit::kRadian;
+  EXPECT_THAT(units, ::testing::ElementsAre(m, m, m, rad, rad, rad, rad, rad, rad, rad, rad, m));
+  // Names round-trip; anything else is rejected.
+  for (const std::string& name : CoordinateKindNames()) {
+    const std::optional<CoordinateKind> kind = CoordinateKindFromName(name);
+    ASSERT_TRUE(kind.has_value()) << name;
+    EXPECT_EQ(CoordinateKindName(*kind), name);
+  }
+  EXPECT_EQ(CoordinateKindNames().size(), 5u);
+  EXPECT_FALSE(CoordinateKindFromName("free").has_value());
+  EXPECT_FALSE(CoordinateKindFromName("Hinge").has_value());
+}
+
 TEST(KinematicModel, MatchesMjKinematicsUnitAndRandomScales) {
   const KinematicModel model = LoadTestModel();
   std::mt19937_64 rng(11);

@@ -80,6 +80,23 @@ TEST(ShippedModel, DegreesOfFreedomSitesAndGroups) {
   EXPECT_EQ(model.markers()[model.MarkerIndex("elbow_lateral")].coordinates.size(), 6u + 3);
 }
 
+// The loader's kinds for the shipped model: the free root gives 3 positions
+// and 3 rotation-vector components, every other coordinate is a hinge angle.
+TEST(ShippedModel, CoordinateKindsRootFreeRestHinge) {
+  const KinematicModel& model = Shipped();
+  ASSERT_EQ(model.num_coordinates(), 34);
+  for (int q = 0; q < model.num_coordinates(); ++q) {
+    const Coordinate& c = model.coordinates()[q];
+    const CoordinateKind expected = q < 3   ? CoordinateKind::kFreePosition
+                                    : q < 6 ? CoordinateKind::kFreeRotation
+                                            : CoordinateKind::kHinge;
+    EXPECT_EQ(CoordinateKindName(c.kind), std::string(CoordinateKindName(expected))) << c.name;
+    EXPECT_EQ(c.unit, CoordinateKindUnit(c.kind)) << c.name;
+  }
+  EXPECT_EQ(model.coordinates()[model.CoordinateIndex("elbow_flexion")].kind,
+            CoordinateKind::kHinge);
+}
+
 TEST(ShippedModel, LimitsInRadiansAndDegrees) {
   const KinematicModel& model = Shipped();
   const Coordinate& elbow = model.coordinates()[model.CoordinateIndex("elbow_flexion")];

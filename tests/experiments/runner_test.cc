@@ -77,7 +77,7 @@ TEST(Runner, RunsEveryTaskAndMergesWithMetrics) {
 
 TEST(Runner, ModelBasedMethodsGetJointAngleAndScaleMetrics) {
   // two_stage reconstructs joint angles and scales: the runner scores them
-  // against the ground truth (without the root's pose coordinates); a
+  // against the ground truth (hinge coordinates only, by kind); a
   // triangulation method has none and gets neither metric, only the jitter.
   testing::TempDir dir;
   const ExperimentSpec spec = Spec(
@@ -106,6 +106,12 @@ TEST(Runner, ModelBasedMethodsGetJointAngleAndScaleMetrics) {
       EXPECT_GT(m["joint_angle_rmse_deg"], 0);
       EXPECT_LT(m["joint_angle_rmse_deg"], 45);
       EXPECT_LT(m["scale_error_pct"], 20);
+      // The shipped model's kinds select its 28 hinges; the note says so.
+      std::string note;
+      for (const std::string& n : r.notes)
+        if (n.rfind("joint_angle_rmse: ", 0) == 0) note = n;
+      EXPECT_THAT(note, HasSubstr("joint angles: 28 of 34 coordinates, hinge by kind (from the "
+                                  "ground truth); excluded 6: free_position 3, free_rotation 3"));
     } else {
       EXPECT_FALSE(m.count("joint_angle_rmse_deg"));
       EXPECT_FALSE(m.count("scale_error_pct"));

@@ -56,6 +56,10 @@ TEST(SyntheticTrial, GroundTruthIsTheScaledModelsMarkers) {
   ASSERT_EQ(gt.keypoints_in_world.num_points(), 28);
   EXPECT_EQ(s.trial.keypoints, KeypointSet::ArmHand28());
   EXPECT_EQ(gt.occluded.size(), 60u * 8u * 28u);
+  // Coordinate kinds travel with the names (the metric selects joint angles by them).
+  ASSERT_EQ(gt.joint_kinds.size(), gt.joint_names.size());
+  for (size_t k = 0; k < gt.joint_kinds.size(); ++k)
+    EXPECT_EQ(gt.joint_kinds[k], Shipped().model->coordinates()[k].kind) << gt.joint_names[k];
   // Recompute frame 30 with the double path of the kinematics.
   const KinematicModel& m = *Shipped().model;
   Eigen::VectorXd q(m.num_coordinates());

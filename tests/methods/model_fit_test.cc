@@ -82,6 +82,11 @@ TEST(ModelFitToReconstruction, StatusesPointsAndNoMarker) {
   EXPECT_EQ(r.joint_angles[Q + model.CoordinateIndex("elbow_flexion")], 0.6);
   EXPECT_TRUE(std::isnan(r.joint_angles[2 * Q]));
   EXPECT_EQ(r.joint_names, model.CoordinateNames());
+  // Kinds travel with the names, one per coordinate, as the model has them.
+  ASSERT_EQ(r.joint_kinds.size(), r.joint_names.size());
+  for (int q = 0; q < Q; ++q) EXPECT_EQ(r.joint_kinds[q], model.coordinates()[q].kind) << q;
+  EXPECT_EQ(r.joint_kinds[0], CoordinateKind::kFreePosition);
+  EXPECT_EQ(r.joint_kinds[model.CoordinateIndex("elbow_flexion")], CoordinateKind::kHinge);
   EXPECT_EQ(r.scale_group_names, std::vector<std::string>{"humerus"});
   EXPECT_EQ(r.scales, std::vector<double>{1.1});
   // Offsets per keypoint: the marker's, NaN without a marker.

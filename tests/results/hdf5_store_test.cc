@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -157,6 +158,109 @@ TEST(ResultFile, RoundTripsVideoPathsAndReadsFilesWithout) {
   const ResultFile f = ResultFile::Open(path);
   EXPECT_TRUE(f.ReadTrial("s01_A_1").video_paths.empty());
   EXPECT_EQ(f.ReadTrial("rec1").video_paths, with.video_paths);
+}
+
+// Replaces attribute `name` of the object at `object_path` by a string array,
+// with the HDF5 C API (to make files the writer would refuse to write).
+void OverwriteStringAttribute(const std::string& file, const std::string& object_path,
+                              const std::string& name, const std::vector<std::string>& values) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t obj = H5Oopen(f, object_path.c_str(), H5P_DEFAULT);
+  ASSERT_GE(obj, 0);
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  const hsize_t n = values.size();
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t attr = H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  std::vector<const char*> ptrs;
+  for (const std::string& v : values) ptrs.push_back(v.c_str());
+  EXPECT_GE(H5Awrite(attr, type, ptrs.data()), 0);
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Oclose(obj);
+  H5Fclose(f);
+}
+
+// Coordinate kinds are stored next to the joint names (attribute
+// joint_kinds) for ground truth and reconstructions; files without them
+// (written before kinds existed, or with unknown kinds) read as empty.
+TEST(ResultFile, RoundTripsJointKindsAndReadsFilesWithout) {
+  testing::TempDir dir;
+  const std::string path = dir.File("k.h5");
+  Trial with = MakeTrial(7);
+  with.ground_truth->joint_kinds = {CoordinateKind::kFreePosition, CoordinateKind::kHinge,
+                                    CoordinateKind::kSlide};
+  Trial without = MakeTrial(7);
+  without.id = "old";
+  Reconstruction rec = MakeReconstruction();
+  rec.joint_names = {"root_tx", "root_rx", "ball_rz", "elbow_flexion"};
+  rec.joint_kinds = {CoordinateKind::kFreePosition, CoordinateKind::kFreeRotation,
+                     CoordinateKind::kBallRotation, CoordinateKind::kHinge};
+  rec.joint_angles.assign(5 * 4, 0.25);
+  Reconstruction old_rec = rec;
+  old_rec.joint_kinds.clear();
+  {
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"x: 1\n", 7, "v", {}, "results"});
+    f.WriteRig(with.rig);
+    f.WriteTrial(with);
+    f.WriteTrial(without);
+    f.WriteReconstruction(with.id, "rtm_hand5", "two_stage", rec);
+    f.WriteReconstruction(without.id, "rtm_hand5", "two_stage", old_rec);
+    // One kind per name, or none.
+    Trial bad = MakeTrial(7);
+    bad.id = "bad";
+    bad.ground_truth->joint_kinds = {CoordinateKind::kHinge};
+    try {
+      f.WriteTrial(bad);
+      FAIL() << "1 kind for 3 names was written";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(),
+                  HasSubstr("trial 'bad': ground truth: 1 joint kinds for 3 joint names"));
+    }
+    // Rewriting a trial without kinds removes the stale attribute.
+    Trial stale = with;
+    stale.id = "stale";
+    f.WriteTrial(stale);
+    EXPECT_EQ(f.ReadTrial("stale").ground_truth->joint_kinds.size(), 3u);
+    stale.ground_truth->joint_kinds.clear();
+    f.WriteTrial(stale);
+    EXPECT_TRUE(f.ReadTrial("stale").ground_truth->joint_kinds.empty());
+  }
+  {
+    const ResultFile f = ResultFile::Open(path);
+    EXPECT_EQ(f.ReadTrial(with.id).ground_truth->joint_kinds, with.ground_truth->joint_kinds);
+    EXPECT_TRUE(f.ReadTrial("old").ground_truth->joint_kinds.empty());
+    EXPECT_EQ(f.ReadReconstruction(with.id, "rtm_hand5", "two_stage").joint_kinds, rec.joint_kinds);
+    EXPECT_TRUE(f.ReadReconstruction("old", "rtm_hand5", "two_stage").joint_kinds.empty());
+    // A triangulation-only reconstruction has neither names nor kinds.
+    EXPECT_TRUE(MakeReconstruction().joint_kinds.empty());
+  }
+  // A kind the reader does not know, or a count other than the names', is an
+  // error naming the file, the group, the entry and the known kinds.
+  OverwriteStringAttribute(path, "/trials/old/ground_truth", "joint_kinds",
+                           {"hinge", "sideways", "hinge"});
+  OverwriteStringAttribute(path, "/trials/old/results/rtm_hand5/two_stage", "joint_kinds",
+                           {"hinge"});
+  const ResultFile f = ResultFile::Open(path);
+  try {
+    f.ReadTrial("old");
+    FAIL() << "an unknown kind was read";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(),
+                HasSubstr("k.h5: /trials/old/ground_truth: attribute 'joint_kinds' entry 1"));
+    EXPECT_THAT(e.what(), HasSubstr("'sideways'"));
+    EXPECT_THAT(e.what(), HasSubstr("ball_rotation, free_position, free_rotation, hinge, slide"));
+  }
+  try {
+    f.ReadReconstruction("old", "rtm_hand5", "two_stage");
+    FAIL() << "1 kind for 4 names was read";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("attribute 'joint_kinds' has 1 entries for 4 joint names"));
+  }
 }
 
 // /meta keeps the experiment as written (`config`) and, in merged results,

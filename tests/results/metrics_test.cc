@@ -677,6 +677,130 @@ TEST(JointAngleRmse, TriangulationOnlyHasNoUsableJointsAndBadShapesThrow) {
   }
 }
 
+// Ground truth with every coordinate kind; a hinge named like a pose
+// coordinate (thumb_rx) and a slide named like a joint angle (forearm_shift)
+// show that the selection follows the kinds, not the names.
+GroundTruth KindsTruth(int frames) {
+  GroundTruth gt;
+  gt.joint_names = {"root_tx", "root_rx", "thumb_rx", "forearm_shift", "ball_rz", "elbow_flexion"};
+  gt.joint_kinds = {CoordinateKind::kFreePosition, CoordinateKind::kFreeRotation,
+                    CoordinateKind::kHinge,        CoordinateKind::kSlide,
+                    CoordinateKind::kBallRotation, CoordinateKind::kHinge};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int t = 0; t < frames; ++t)
+    for (size_t q = 0; q < gt.joint_names.size(); ++q) gt.joint_angles.push_back(u(rng));
+  return gt;
+}
+
+// The estimate: hinges off by 2 and 4 degrees, every other coordinate off by 1 (m or rad).
+Reconstruction KindsEstimate(const GroundTruth& gt, int frames) {
+  Reconstruction rec;
+  rec.joint_names = gt.joint_names;
+  rec.joint_kinds = gt.joint_kinds;
+  const double deg = kPi / 180;
+  for (int t = 0; t < frames; ++t)
+    for (size_t q = 0; q < gt.joint_names.size(); ++q) {
+      const double error = gt.joint_names[q] == "thumb_rx"        ? 2 * deg
+                           : gt.joint_names[q] == "elbow_flexion" ? 4 * deg
+                                                                  : 1.0;
+      rec.joint_angles.push_back(gt.JointAngle(t, static_cast<int>(q)) + error);
+    }
+  return rec;
+}
+
+TEST(JointAngleRmse, KnownKindsSelectHingesOnly) {
+  const int frames = 4;
+  const GroundTruth gt = KindsTruth(frames);
+  const Reconstruction rec = KindsEstimate(gt, frames);
+  const JointAngleResult r = JointAngleRmse(rec, gt);
+  ExpectBalanced(r.counts);
+  // Candidates are the frames x 2 hinges; the others are not joint angles at all.
+  EXPECT_EQ(r.counts.considered, 2 * frames);
+  EXPECT_EQ(r.counts.used, 2 * frames);
+  EXPECT_NEAR(r.rmse_deg, std::sqrt((4.0 + 16.0) / 2), 1e-9);
+  EXPECT_EQ(r.excluded_coordinates,
+            (std::vector<std::string>{"root_tx", "root_rx", "forearm_shift", "ball_rz"}));
+  EXPECT_TRUE(r.unmatched_joints.empty());
+  ASSERT_EQ(r.groups.size(), 2u);  // no "root", "forearm" or "ball" group
+  EXPECT_EQ(r.groups[0].name, "thumb");
+  EXPECT_NEAR(r.groups[0].rmse_deg, 2, 1e-9);
+  EXPECT_EQ(r.groups[1].name, "elbow");
+  EXPECT_NEAR(r.groups[1].rmse_deg, 4, 1e-9);
+  EXPECT_EQ(r.selection,
+            "joint angles: 2 of 6 coordinates, hinge by kind (from the ground truth); excluded 4: "
+            "slide 1, free_position 1, free_rotation 1, ball_rotation 1");
+
+  // The same kinds known only from the reconstruction give the same numbers.
+  GroundTruth old_truth = gt;
+  old_truth.joint_kinds.clear();
+  const JointAngleResult from_estimate = JointAngleRmse(rec, old_truth);
+  EXPECT_EQ(from_estimate.rmse_deg, r.rmse_deg);
+  EXPECT_EQ(from_estimate.excluded_coordinates, r.excluded_coordinates);
+  EXPECT_THAT(from_estimate.selection, HasSubstr("hinge by kind (from the reconstruction)"));
+}
+
+// Files written before kinds were stored: the name-suffix rule of
+// core/kinematics.h (free and ball joints are <joint>_tx ... _rz).
+TEST(JointAngleRmse, UnknownKindsFallBackToNameSuffixes) {
+  const int frames = 3;
+  GroundTruth gt = KindsTruth(frames);
+  Reconstruction rec = KindsEstimate(gt, frames);
+  gt.joint_kinds.clear();
+  rec.joint_kinds.clear();
+  const JointAngleResult r = JointAngleRmse(rec, gt);
+  ExpectBalanced(r.counts);
+  // The suffix rule cannot tell: thumb_rx is dropped, the slide kept.
+  EXPECT_EQ(r.counts.used, 2 * frames);
+  EXPECT_EQ(r.excluded_coordinates,
+            (std::vector<std::string>{"root_tx", "root_rx", "thumb_rx", "ball_rz"}));
+  EXPECT_NEAR(r.rmse_deg, std::sqrt((std::pow(180 / kPi, 2) + 16.0) / 2), 1e-9);
+  EXPECT_EQ(r.selection,
+            "joint angles: 2 of 6 coordinates, kinds unknown: by name suffix; excluded 4: named "
+            "*_tx/_ty/_tz/_rx/_ry/_rz (free or ball joint pose) 4 (root_tx, root_rx, thumb_rx, "
+            "ball_rz)");
+
+  // The runner's case: an old file of the shipped model's layout (free root
+  // + hinges) gives the same selection either way.
+  GroundTruth shipped_like;
+  shipped_like.joint_names = {"root_tx", "root_ty", "root_tz", "root_rx", "root_ry", "root_rz",
+                              "shoulder_elevation", "elbow_flexion"};
+  shipped_like.joint_angles.assign(shipped_like.joint_names.size(), 0.5);
+  Reconstruction est;
+  est.joint_names = shipped_like.joint_names;
+  est.joint_angles.assign(est.joint_names.size(), 0.5 + kPi / 180);
+  const JointAngleResult by_name = JointAngleRmse(est, shipped_like);
+  shipped_like.joint_kinds.assign(6, CoordinateKind::kFreePosition);
+  for (int k = 3; k < 6; ++k) shipped_like.joint_kinds[k] = CoordinateKind::kFreeRotation;
+  shipped_like.joint_kinds.resize(8, CoordinateKind::kHinge);
+  const JointAngleResult by_kind = JointAngleRmse(est, shipped_like);
+  EXPECT_EQ(by_name.excluded_coordinates, by_kind.excluded_coordinates);
+  EXPECT_EQ(by_name.rmse_deg, by_kind.rmse_deg);
+  EXPECT_EQ(by_name.counts.used, 2);
+  EXPECT_THAT(by_kind.selection, HasSubstr("excluded 6: free_position 3, free_rotation 3"));
+}
+
+TEST(JointAngleRmse, BadKindVectorsAreErrors) {
+  const GroundTruth gt = KindsTruth(2);
+  Reconstruction rec = KindsEstimate(gt, 2);
+  rec.joint_kinds.pop_back();
+  try {
+    JointAngleRmse(rec, gt);
+    FAIL() << "5 kinds for 6 names accepted";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("the reconstruction has 5 joint kinds for 6 joint names"));
+  }
+  rec = KindsEstimate(gt, 2);
+  rec.joint_kinds[3] = CoordinateKind::kHinge;
+  try {
+    JointAngleRmse(rec, gt);
+    FAIL() << "conflicting kinds accepted";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("coordinate 'forearm_shift' is slide in the ground truth but "
+                                    "hinge in the reconstruction"));
+  }
+}
+
 TEST(ScaleError, PercentPerGroup) {
   GroundTruth gt;
   gt.scale_group_names = {"humerus", "hand", "radius"};
