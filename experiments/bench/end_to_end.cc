@@ -7,81 +7,45 @@
 //
 //   build/bench/bench_end_to_end --benchmark_filter=BSpline
 //
-// BM_TwoStageInit: the initialisation alone. BM_EndToEndBSpline/<knots>/<compress>/<cholmod>/<adaptive>:
-// FitBSplineTrajectory from that initialisation with knot spacing <knots>
-// frames, residual compression on (1) or off (0), CHOLMOD (1) or Eigen's
-// sparse Cholesky (0), the Huber threshold scaled to the initial errors (1,
-// the plugin's default) or the paper's 1 px (0); the other solver settings
-// at their defaults. BM_EndToEndBSplinePreviousDefaults: the reference, the
-// settings before the adaptive threshold. BM_EndToEndMethod: the whole plugin
-// (initialisation included). Counters: mpjpe_mm (true mean 3D marker error
-// of the fit), init_mpjpe_mm (of the two-stage fit), lm_iterations,
-// paper_ratio (267 s / wall seconds of one fit), huber_px.
+// BM_TwoStageInit: the initialisation alone.
+// BM_EndToEndBSpline/<knots>/<compress>/<cholmod>/<adaptive>: FitBSplineTrajectory from that
+// initialisation with knot spacing <knots> frames, residual compression on (1) or off (0), CHOLMOD
+// (1) or Eigen's sparse Cholesky (0), the Huber threshold scaled to the initial errors (1, the
+// plugin's default) or the paper's 1 px (0); the other solver settings at their defaults.
+// BM_EndToEndBSplinePreviousDefaults: the reference, the settings before the adaptive threshold.
+// BM_EndToEndMethod: the whole plugin (initialisation included). Counters: mpjpe_mm (true mean 3D
+// marker error of the fit), init_mpjpe_mm (of the two-stage fit), lm_iterations, paper_ratio (267 s
+// / wall seconds of one fit), huber_px.
 
 #include <benchmark/benchmark.h>
 
-#include <memory>
-
 #include "core/random.h"
-#include "experiments/yaml_config.h"
+#include "experiments/bench/bench_fixture.h"
 #include "methods/end_to_end.h"
 #include "methods/reprojection_objective.h"
 #include "methods/two_stage.h"
-#include "synthetic/detector_error.h"
-#include "synthetic/rigs.h"
-#include "synthetic/trial.h"
 
 namespace hb {
 namespace {
 
 constexpr double kPaperSeconds = 40000.0 / 150.0;
 
+// rtm_hand5 at 3 px mean end-point error.
+SyntheticErrorOptions DetectorOptions() {
+  SyntheticErrorOptions o = SyntheticErrorPreset("rtm_hand5");
+  o.epe_px = 3;
+  return o;
+}
+
 struct Fixture {
-  MarkerMap map;
-  std::unique_ptr<KinematicModel> model;
-  Trial trial;
-  Observations2D observations;
-  ModelFit init;
-  Fixture() {
-    map = MarkerMap::FromConfig(
-        LoadYamlFile(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.map.yaml"));
-    model = std::make_unique<KinematicModel>(
-        KinematicModel::Load(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.xml", map));
-    RigPresetOptions rig_options;
-    rig_options.preset = "flir8";
-    SyntheticTrialOptions o;
-    o.seed = 7;
-    o.motion.task = "A";
-    o.motion.duration_s = 30;
-    o.motion.fps_hz = 30;
-    trial = GenerateSyntheticTrial(*model, map, MakeRig(rig_options).rig, o).trial;
-    SyntheticErrorOptions detector_options = SyntheticErrorPreset("rtm_hand5");
-    detector_options.epe_px = 3;
-    DetectorInput in;
-    in.rig = &trial.rig;
-    in.keypoints = &trial.keypoints;
-    in.ground_truth = &*trial.ground_truth;
-    in.num_frames = trial.ground_truth->keypoints_in_world.num_frames();
-    in.fps_hz = 30;
-    in.seed = DeriveSeed(7, 1);
-    observations = SyntheticErrorDetector(detector_options).Detect(in);
-    init = FitTwoStage(observations, trial.rig, *model, TwoStageOptions());
-  }
+  const KinematicModel& model = bench::ShippedModel();
+  Trial trial = bench::Flir8Trial("A", 30, 30, 7);
+  Observations2D observations = bench::Detect(trial, DetectorOptions(), DeriveSeed(7, 1));
+  ModelFit init = FitTwoStage(observations, trial.rig, model, TwoStageOptions());
   // Mean 3D marker error against the ground truth, millimetres (frames that
   // are not failed).
   double MpjpeMm(const ModelFit& fit) const {
-    const Points3D& truth = trial.ground_truth->keypoints_in_world;
-    double sum = 0;
-    int count = 0;
-    for (int t = 0; t < truth.num_frames(); ++t) {
-      if (fit.frame_status[t] == PointStatus::kFailed) continue;
-      const MarkerPoints m = model->Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
-      for (int j = 0; j < truth.num_points(); ++j) {
-        sum += (m.row(j).transpose() - truth.at(t, j)).norm();
-        ++count;
-      }
-    }
-    return 1e3 * sum / count;
+    return bench::MarkerMpjpeMm(model, trial.keypoints, fit, *trial.ground_truth);
   }
 };
 
@@ -93,7 +57,7 @@ const Fixture& F() {
 void BM_TwoStageInit(benchmark::State& state) {
   const Fixture& f = F();
   for (auto _ : state) {
-    ModelFit fit = FitTwoStage(f.observations, f.trial.rig, *f.model, TwoStageOptions());
+    ModelFit fit = FitTwoStage(f.observations, f.trial.rig, f.model, TwoStageOptions());
     benchmark::DoNotOptimize(fit.coordinates.data());
   }
   state.counters["mpjpe_mm"] = f.MpjpeMm(f.init);
@@ -108,7 +72,7 @@ ReprojectionObjectiveOptions Objective(const Fixture& f, bool adaptive) {
   if (adaptive) {
     const EndToEndOptions defaults;
     objective.huber_px = AdaptiveHuberPx(
-        ReprojectionErrorsPx(f.observations, f.trial.rig, *f.model, f.init, objective),
+        ReprojectionErrorsPx(f.observations, f.trial.rig, f.model, f.init, objective),
         defaults.huber_median_factor, defaults.huber_px);
   }
   return objective;
@@ -134,7 +98,7 @@ void BM_EndToEndBSpline(benchmark::State& state) {
   const ReprojectionObjectiveOptions objective = Objective(f, state.range(3) != 0);
   ModelFit fit;
   for (auto _ : state) {
-    fit = FitBSplineTrajectory(f.observations, f.trial.rig, *f.model, f.init, objective, options);
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, f.model, f.init, objective, options);
     benchmark::DoNotOptimize(fit.coordinates.data());
   }
   Report(state, f, fit, objective.huber_px);
@@ -163,12 +127,15 @@ void BM_EndToEndBSplinePreviousDefaults(benchmark::State& state) {
   const ReprojectionObjectiveOptions objective = Objective(f, false);
   ModelFit fit;
   for (auto _ : state) {
-    fit = FitBSplineTrajectory(f.observations, f.trial.rig, *f.model, f.init, objective, options);
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, f.model, f.init, objective, options);
     benchmark::DoNotOptimize(fit.coordinates.data());
   }
   Report(state, f, fit, objective.huber_px);
 }
-BENCHMARK(BM_EndToEndBSplinePreviousDefaults)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_EndToEndBSplinePreviousDefaults)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 // The whole `end_to_end` plugin as the runner calls it: two-stage
 // initialisation, adaptive Huber threshold, B-spline fit, reconstruction.
@@ -178,7 +145,7 @@ void BM_EndToEndMethod(benchmark::State& state) {
   MethodInput input;
   input.observations = &f.observations;
   input.rig = &f.trial.rig;
-  input.model = f.model.get();
+  input.model = &f.model;
   double seconds = 0;
   for (auto _ : state) {
     const Reconstruction r = method.Reconstruct(input);

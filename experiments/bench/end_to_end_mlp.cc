@@ -23,38 +23,17 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <random>
 
-#include "experiments/yaml_config.h"
+#include "experiments/bench/bench_fixture.h"
 #include "methods/mlp_trajectory.h"
 #include "methods/reprojection_objective.h"
-#include "synthetic/rigs.h"
-#include "synthetic/trial.h"
 
 namespace hb {
 namespace {
-
-struct Fixture {
-  MarkerMap map;
-  std::unique_ptr<KinematicModel> model;
-  Rig rig;
-  Fixture() {
-    map = MarkerMap::FromConfig(
-        LoadYamlFile(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.map.yaml"));
-    model = std::make_unique<KinematicModel>(
-        KinematicModel::Load(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.xml", map));
-    RigPresetOptions o;
-    o.preset = "flir8";
-    rig = MakeRig(o).rig;
-  }
-};
-
-const Fixture& F() {
-  static const Fixture* f = new Fixture();
-  return *f;
-}
 
 struct Data {
   Observations2D observations;
@@ -69,33 +48,29 @@ const Data& MakeData(int num_frames) {
   std::unique_ptr<Data>& d = cache[num_frames];
   if (d) return *d;
   d = std::make_unique<Data>();
-  SyntheticTrialOptions o;
-  o.seed = 3;
-  o.motion.task = "A";
-  o.motion.fps_hz = 30;
-  o.motion.duration_s = num_frames / 30.0;
-  o.occlusion = false;
-  const SyntheticTrial s = GenerateSyntheticTrial(*F().model, F().map, F().rig, o);
-  const GroundTruth& gt = *s.trial.ground_truth;
+  const Trial trial = bench::Flir8Trial("A", num_frames / 30.0, 30, 3, /*occlusion=*/false);
+  const GroundTruth& gt = *trial.ground_truth;
+  const Rig& rig = bench::Flir8Rig();
+  const KinematicModel& model = bench::ShippedModel();
   const int T = gt.keypoints_in_world.num_frames();
-  const int C = static_cast<int>(F().rig.size());
-  const int J = s.trial.keypoints.size();
-  d->observations = Observations2D(T, C, s.trial.keypoints, 30);
+  const int C = static_cast<int>(rig.size());
+  const int J = trial.keypoints.size();
+  d->observations = Observations2D(T, C, trial.keypoints, 30);
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0, 1);
   for (int t = 0; t < T; ++t)
     for (int c = 0; c < C; ++c)
       for (int j = 0; j < J; ++j) {
-        const Eigen::Vector2d p = F().rig[c].Project(gt.keypoints_in_world.at(t, j));
+        const Eigen::Vector2d p = rig[c].Project(gt.keypoints_in_world.at(t, j));
         d->observations.Set(t, c, j, p[0] + noise(rng), p[1] + noise(rng), 0.9);
       }
-  const KinematicModel& model = *F().model;
   const int Q = model.num_coordinates();
   d->init.coordinates.resize(T, Q);
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < Q; ++i) {
       const Coordinate& c = model.coordinates()[i];
-      double q = gt.JointAngle(t, i) + (i % 2 ? 1 : -1) * (c.unit == CoordinateUnit::kMetre ? 0.01 : 0.05);
+      double q =
+          gt.JointAngle(t, i) + (i % 2 ? 1 : -1) * (c.unit == CoordinateUnit::kMetre ? 0.01 : 0.05);
       if (c.limited) q = std::clamp(q, c.lower, c.upper);
       d->init.coordinates(t, i) = q;
     }
@@ -106,12 +81,12 @@ const Data& MakeData(int num_frames) {
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < Q; ++i) truth.coordinates(t, i) = gt.JointAngle(t, i);
   for (int g = 0; g < model.num_scales(); ++g) truth.scales[g] = gt.scales[g];
-  const std::vector<int> marker = MarkerIndexForKeypoints(model, s.trial.keypoints);
+  const std::vector<int> marker = MarkerIndexForKeypoints(model, trial.keypoints);
   for (int j = 0; j < J; ++j)
     if (marker[j] >= 0)
       for (int k = 0; k < 3; ++k) truth.offsets(marker[j], k) = gt.marker_offsets_m[j * 3 + k];
   d->truth_markers = model.MarkersBatch(truth.coordinates, truth.scales, truth.offsets);
-  d->truth_objective = EvaluateReprojectionObjective(d->observations, F().rig, model, truth, {}).total;
+  d->truth_objective = EvaluateReprojectionObjective(d->observations, rig, model, truth, {}).total;
   return *d;
 }
 
@@ -123,7 +98,8 @@ void BM_MlpIteration(benchmark::State& state) {
   const int frames = static_cast<int>(state.range(0));
   const MlpTrajectoryOptions options = Size(state.range(1));
   const Data& d = MakeData(frames);
-  MlpTrajectoryProblem problem(d.observations, F().rig, *F().model, d.init, {}, options, 1);
+  MlpTrajectoryProblem problem(d.observations, bench::Flir8Rig(), bench::ShippedModel(), d.init, {},
+                               options, 1);
   Eigen::VectorXd x = problem.parameters();
   Eigen::VectorXd gradient;
   AdamWState adam;
@@ -150,7 +126,8 @@ BENCHMARK(BM_MlpIteration)
 void BM_MlpNetworkOnly(benchmark::State& state) {
   const int frames = static_cast<int>(state.range(0));
   const MlpTrajectoryOptions options = Size(state.range(1));
-  Mlp mlp(2 * options.encoding_frequencies, options.hidden_widths, F().model->num_coordinates());
+  Mlp mlp(2 * options.encoding_frequencies, options.hidden_widths,
+          bench::ShippedModel().num_coordinates());
   const Eigen::VectorXd p = mlp.Initialize(Eigen::VectorXd::Zero(mlp.num_outputs()), 1);
   const Eigen::MatrixXd encoding =
       PositionalEncoding(PrescaledTime(MakeData(frames).observations.timestamps_s()),
@@ -188,10 +165,12 @@ void BM_MlpFit(benchmark::State& state) {
   options.iterations = static_cast<int>(state.range(2));
   ModelFit fit;
   for (auto _ : state)
-    fit = FitMlpTrajectory(d.observations, F().rig, *F().model, d.init, {}, options, 1);
-  const MarkerPoints markers = F().model->MarkersBatch(fit.coordinates, fit.scales, fit.offsets);
+    fit = FitMlpTrajectory(d.observations, bench::Flir8Rig(), bench::ShippedModel(), d.init, {},
+                           options, 1);
+  const MarkerPoints markers =
+      bench::ShippedModel().MarkersBatch(fit.coordinates, fit.scales, fit.offsets);
   const MarkerPoints init_markers =
-      F().model->MarkersBatch(d.init.coordinates, d.init.scales, d.init.offsets);
+      bench::ShippedModel().MarkersBatch(d.init.coordinates, d.init.scales, d.init.offsets);
   state.counters["initial_objective"] = fit.summary.initial_cost;
   state.counters["final_objective"] = fit.summary.final_cost;
   state.counters["truth_objective"] = d.truth_objective;

@@ -15,17 +15,12 @@
 
 #include <random>
 
-#include "core/kinematics.h"
-#include "experiments/model_commands.h"
+#include "experiments/bench/bench_fixture.h"
 
 namespace hb {
 namespace {
 
-const KinematicModel& Model() {
-  static const KinematicModel* model =
-      new KinematicModel(LoadKinematicModel(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.xml"));
-  return *model;
-}
+const KinematicModel& Model() { return bench::ShippedModel(); }
 
 // A fixed pose inside the limits (seeded), away from the neutral pose.
 Eigen::VectorXd Pose() {
@@ -130,7 +125,8 @@ BENCHMARK(BM_OursJetCoordinatesAndScales);
 // A 30 s trial at 30 fps: 900 frames, markers only.
 void BM_OursBatch900Frames(benchmark::State& state) {
   const KinematicModel& model = Model();
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qs(900, model.num_coordinates());
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qs(
+      900, model.num_coordinates());
   const Eigen::VectorXd q = Pose();
   for (int t = 0; t < 900; ++t) qs.row(t) = q.transpose() * (1.0 - 0.0001 * t);
   for (auto _ : state) {

@@ -16,71 +16,21 @@
 
 #include <cmath>
 #include <ctime>
-#include <memory>
 
 #include "core/random.h"
-#include "experiments/yaml_config.h"
+#include "experiments/bench/bench_fixture.h"
 #include "methods/two_stage.h"
-#include "synthetic/detector_error.h"
-#include "synthetic/rigs.h"
-#include "synthetic/trial.h"
 
 namespace hb {
 namespace {
 
 struct Fixture {
-  MarkerMap map;
-  std::unique_ptr<KinematicModel> model;
-  Trial trial;
-  Observations2D exact;
-  Observations2D detected;
-  Fixture() {
-    map = MarkerMap::FromConfig(
-        LoadYamlFile(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.map.yaml"));
-    model = std::make_unique<KinematicModel>(
-        KinematicModel::Load(std::string(HB_SOURCE_DIR) + "/models/arm_hand_right.xml", map));
-    RigPresetOptions rig_options;
-    rig_options.preset = "flir8";
-    SyntheticTrialOptions o;
-    o.seed = 11;
-    o.motion.task = "A";
-    o.motion.duration_s = 10;
-    o.motion.fps_hz = 30;
-    trial = GenerateSyntheticTrial(*model, map, MakeRig(rig_options).rig, o).trial;
-    const Points3D& truth = trial.ground_truth->keypoints_in_world;
-    exact = Observations2D(truth.num_frames(), static_cast<int>(trial.rig.size()), trial.keypoints,
-                           30);
-    for (int t = 0; t < truth.num_frames(); ++t)
-      for (int c = 0; c < static_cast<int>(trial.rig.size()); ++c)
-        for (int j = 0; j < truth.num_points(); ++j) {
-          const Eigen::Vector2d q = trial.rig[c].Project(truth.at(t, j));
-          exact.Set(t, c, j, q[0], q[1], 0.9);
-        }
-    DetectorInput in;
-    in.rig = &trial.rig;
-    in.keypoints = &trial.keypoints;
-    in.ground_truth = &*trial.ground_truth;
-    in.num_frames = truth.num_frames();
-    in.fps_hz = 30;
-    in.seed = DeriveSeed(11, 1);
-    detected = SyntheticErrorDetector(SyntheticErrorPreset("rtm_hand5")).Detect(in);
-  }
+  Trial trial = bench::Flir8Trial("A", 10, 30, 11);
+  Observations2D exact = bench::ProjectedGroundTruth(trial, 0.9);
+  Observations2D detected =
+      bench::Detect(trial, SyntheticErrorPreset("rtm_hand5"), DeriveSeed(11, 1));
   double MpjpeMm(const ModelFit& fit) const {
-    const Points3D& truth = trial.ground_truth->keypoints_in_world;
-    const std::vector<int> marker = MarkerIndexForKeypoints(*model, trial.keypoints);
-    double sum = 0;
-    int count = 0;
-    for (int t = 0; t < truth.num_frames(); ++t) {
-      if (fit.frame_status[t] == PointStatus::kFailed) continue;
-      const MarkerPoints m =
-          model->Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
-      for (int j = 0; j < truth.num_points(); ++j) {
-        if (marker[j] < 0) continue;
-        sum += (m.row(marker[j]).transpose() - truth.at(t, j)).norm();
-        ++count;
-      }
-    }
-    return count ? 1e3 * sum / count : 0;
+    return bench::MarkerMpjpeMm(bench::ShippedModel(), trial.keypoints, fit, *trial.ground_truth);
   }
   double ScaleErrorPct(const ModelFit& fit) const {
     const std::vector<double>& s = trial.ground_truth->scales;
@@ -102,7 +52,7 @@ void BM_TwoStage(benchmark::State& state) {
   double cpu_s = 0;
   for (auto _ : state) {
     const std::clock_t start = std::clock();
-    fit = FitTwoStage(obs, f.trial.rig, *f.model, TwoStageOptions());
+    fit = FitTwoStage(obs, f.trial.rig, bench::ShippedModel(), TwoStageOptions());
     cpu_s += static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
     benchmark::DoNotOptimize(fit.coordinates.data());
   }
