@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/median.h"
 
 namespace hb {
 
@@ -108,12 +109,7 @@ double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, doub
     HB_THROW("AdaptiveHuberPx: median_factor = ", median_factor, ", floor_px = ", floor_px,
              "; both must be > 0");
   if (errors_px.empty()) return floor_px;
-  const size_t mid = errors_px.size() / 2;
-  std::nth_element(errors_px.begin(), errors_px.begin() + mid, errors_px.end());
-  double median = errors_px[mid];
-  if (errors_px.size() % 2 == 0) {
-    median = 0.5 * (median + *std::max_element(errors_px.begin(), errors_px.begin() + mid));
-  }
+  const double median = MedianInPlace(&errors_px);
   return std::max(floor_px, median_factor * median);
 }
 

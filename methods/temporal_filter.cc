@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/median.h"
 
 namespace hb {
 
@@ -42,16 +43,7 @@ std::vector<double> MedianFilter(const std::vector<double>& values, const std::v
       buffer.push_back(values[s]);
       ++taken;
     }
-    // nth_element twice for an even count: the two middle order statistics.
-    const size_t k = buffer.size() / 2;
-    std::nth_element(buffer.begin(), buffer.begin() + k, buffer.end());
-    const double upper = buffer[k];
-    if (buffer.size() % 2 == 1) {
-      out[t] = upper;
-    } else {
-      const double lower = *std::max_element(buffer.begin(), buffer.begin() + k);
-      out[t] = 0.5 * (lower + upper);
-    }
+    out[t] = MedianInPlace(&buffer);
   }
   return out;
 }

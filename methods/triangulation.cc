@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/median.h"
 
 namespace hb {
 
@@ -171,17 +172,6 @@ ConditionedSolution SolvePairConditioned(const ConditionedRig& rig, const Triang
   return out;
 }
 
-// Median of a small set (mean of the two middle values for an even count).
-double Median(std::vector<double>* values) {
-  HB_CHECK(!values->empty());
-  const size_t n = values->size();
-  const auto mid = values->begin() + n / 2;
-  std::nth_element(values->begin(), mid, values->end());
-  if (n % 2 == 1) return *mid;
-  const double upper = *mid;
-  const double lower = *std::max_element(values->begin(), mid);
-  return 0.5 * (lower + upper);
-}
 
 }  // namespace
 
@@ -356,7 +346,7 @@ RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
   double sigma = params.sigma_m / rig.scale_m();
   if (params.spread_factor > 0) {
     std::vector<double> sorted = distances;
-    sigma = std::max(sigma, params.spread_factor * Median(&sorted));
+    sigma = std::max(sigma, params.spread_factor * MedianInPlace(&sorted));
   }
   out.sigma_m = sigma * rig.scale_m();
 
@@ -370,7 +360,7 @@ RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
   }
   std::vector<TriangulationView> weighted = views;
   for (int c = 0; c < n; ++c) {
-    out.camera_weights[c] = per_camera[c].empty() ? 0.0 : Median(&per_camera[c]);
+    out.camera_weights[c] = per_camera[c].empty() ? 0.0 : MedianInPlace(&per_camera[c]);
     weighted[c].weight = views[c].weight * out.camera_weights[c];
   }
 

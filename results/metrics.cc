@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/median.h"
 
 namespace hb {
 
@@ -18,16 +19,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 
-// Median of a non-empty set (mean of the two middle values when even, as numpy).
-double Median(std::vector<double> v) {
-  HB_CHECK(!v.empty());
-  const size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-  const double upper = v[n / 2];
-  if (n % 2 == 1) return upper;
-  const double lower = *std::max_element(v.begin(), v.begin() + n / 2);
-  return 0.5 * (lower + upper);
-}
 
 double Mean(const std::vector<double>& v) {
   HB_CHECK(!v.empty());
