@@ -130,9 +130,9 @@ std::string ChooseGcMetric(const std::vector<TaskRecord>& records) {
   std::string best;
   double best_px = -1;
   for (const std::string& n : names) {
-    if (n.rfind("gc_", 0) != 0 || n.size() < 6 || n.substr(n.size() - 2) != "px") continue;
+    const std::string number = GcThresholdText(n);
+    if (number.empty()) continue;
     char* end = nullptr;
-    const std::string number = n.substr(3, n.size() - 5);
     const double px = std::strtod(number.c_str(), &end);
     if (end == number.c_str() || *end != '\0') continue;
     if (px > best_px) best_px = px, best = n;
@@ -363,7 +363,7 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
   std::vector<std::pair<std::string, std::string>> metrics = {
       {"pixel_mpjpe_mm", "pixel-derived MPJPE (mm)"}};
   const std::string gc = ChooseGcMetric(ctx.records);
-  metrics.push_back({gc, "GC q(" + gc.substr(3, gc.size() - 5) + " px, 0.5) (fraction)"});
+  metrics.push_back({gc, "GC q(" + GcThresholdText(gc) + " px, 0.5) (fraction)"});
   if (ctx.table.has_ground_truth) metrics.push_back({"true_mpjpe_hand_mm", "true MPJPE, hand (mm)"});
   Figure fig;
   fig.columns = static_cast<int>(metrics.size());

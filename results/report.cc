@@ -16,6 +16,12 @@
 
 namespace hb {
 
+std::string GcThresholdText(const std::string& metric) {
+  const bool px_name = metric.rfind("gc_", 0) == 0 && metric.size() > 5 &&
+                       metric.compare(metric.size() - 2, 2, "px") == 0;
+  return px_name ? metric.substr(3, metric.size() - 5) : "";
+}
+
 namespace {
 
 constexpr const char* kKnownTests[] = {"paired_t", "wilcoxon", "bootstrap"};
@@ -207,13 +213,9 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
     }
   }
   table.metrics.push_back({options.mpjpe_metric, "MPJPE (mm)", "mm"});
-  std::string gc_header = "GC q(10, 0.5)";
-  if (options.gc_metric != "gc_10px") {
-    // "gc_5px" -> "GC q(5, 0.5)"; any other name as it is.
-    const std::string& m = options.gc_metric;
-    const bool px_name = m.rfind("gc_", 0) == 0 && m.size() > 5 && m.substr(m.size() - 2) == "px";
-    gc_header = px_name ? "GC q(" + m.substr(3, m.size() - 5) + ", 0.5)" : "GC " + m;
-  }
+  // "gc_5px" -> "GC q(5, 0.5)"; any other name as it is.
+  const std::string gc_px = GcThresholdText(options.gc_metric);
+  const std::string gc_header = gc_px.empty() ? "GC " + options.gc_metric : "GC q(" + gc_px + ", 0.5)";
   table.metrics.push_back({options.gc_metric, gc_header, "fraction"});
   table.has_ground_truth = ok_metrics.count(options.true_mpjpe_metric) > 0;
   if (table.has_ground_truth) {
@@ -527,12 +529,11 @@ std::string RowLabel(const Table2Row& row) {
   return row.sweep_label.empty() ? row.detector : row.detector + " (" + row.sweep_label + ")";
 }
 
-// "q(10 px, 0.5)" for the table's GC column (gc_<d>px), else its name.
+// "q(10 px, 0.5)" for the table's GC column (gc_<d>px).
 std::string GcCaption(const Table2& t) {
   for (const Table2Metric& m : t.metrics) {
-    const std::string& n = m.name;
-    if (n.rfind("gc_", 0) == 0 && n.size() > 5 && n.substr(n.size() - 2) == "px")
-      return "q(" + n.substr(3, n.size() - 5) + " px, 0.5)";
+    const std::string d = GcThresholdText(m.name);
+    if (!d.empty()) return "q(" + d + " px, 0.5)";
   }
   return "q(10 px, 0.5)";
 }

@@ -124,6 +124,11 @@ struct Table2 {
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
                    const std::string& source = "");
 
+// The threshold part of a geometric-consistency metric name as the runner
+// writes it ("gc_10px" -> "10", "gc_2.5px" -> "2.5"); "" for a name that is
+// not "gc_<d>px".
+std::string GcThresholdText(const std::string& metric);
+
 // Writers. Markdown: a pipe table with a caption line and the notes as a
 // list. LaTeX: a booktabs table (\toprule, \cmidrule, \midrule, \bottomrule)
 // in a table environment with the notes under it. CSV: one line per (row,

@@ -351,5 +351,13 @@ TEST(SweepCurves, XIsTheFirstAxisValue) {
   EXPECT_TRUE(SweepCurves(rs, "pixel_mpjpe_mm").empty());
 }
 
+TEST(GcThresholdText, ThresholdOfTheRunnersGcNames) {
+  EXPECT_EQ(GcThresholdText("gc_10px"), "10");
+  EXPECT_EQ(GcThresholdText("gc_2.5px"), "2.5");
+  EXPECT_EQ(GcThresholdText("heldout_gc_10px"), "");
+  EXPECT_EQ(GcThresholdText("gc_px"), "");
+  EXPECT_EQ(GcThresholdText("pixel_mpjpe_mm"), "");
+}
+
 }  // namespace
 }  // namespace hb
