@@ -771,6 +771,17 @@ ReprojectionObjectiveOptions EndToEndOptions::Objective() const {
   return o;
 }
 
+ReprojectionObjectiveOptions EndToEndOptions::ObjectiveFor(const Observations2D& observations,
+                                                           const Rig& rig, const KinematicModel& model,
+                                                           const ModelFit& init) const {
+  ReprojectionObjectiveOptions o = Objective();
+  if (huber_median_factor > 0) {
+    o.huber_px = AdaptiveHuberPx(ReprojectionErrorsPx(observations, rig, model, init, o),
+                                 huber_median_factor, huber_px);
+  }
+  return o;
+}
+
 BSplineTrajectoryOptions EndToEndOptions::BSpline() const {
   BSplineTrajectoryOptions o;
   o.knot_spacing_frames = knot_spacing_frames;
@@ -797,14 +808,12 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   TwoStageOptions two_stage;
   two_stage.min_confidence = options_.min_confidence;
   const ModelFit init = FitTwoStage(observations, *input.rig, *input.model, two_stage);
-  ReprojectionObjectiveOptions objective = options_.Objective();
+  const ReprojectionObjectiveOptions objective =
+      options_.ObjectiveFor(observations, *input.rig, *input.model, init);
   std::string huber_note = StrCat("huber ", objective.huber_px, " px");
   if (options_.huber_median_factor > 0) {
-    std::vector<double> errors =
-        ReprojectionErrorsPx(observations, *input.rig, *input.model, init, objective);
-    objective.huber_px = AdaptiveHuberPx(errors, options_.huber_median_factor, options_.huber_px);
-    huber_note = StrCat("huber ", objective.huber_px, " px (max(", options_.huber_px, ", ",
-                        options_.huber_median_factor, " x median initial error))");
+    huber_note = StrCat(huber_note, " (max(", options_.huber_px, ", ", options_.huber_median_factor,
+                        " x median initial error))");
   }
   ModelFit fit;
   if (options_.trajectory == "bspline") {

@@ -187,7 +187,13 @@ struct EndToEndOptions {
   double mlp_weight_decay = MlpTrajectoryOptions().weight_decay;
   int mlp_pretrain_iterations = MlpTrajectoryOptions().pretrain_iterations;
 
+  // The objective's options as given (huber_px as the threshold).
   ReprojectionObjectiveOptions Objective() const;
+  // The objective the plugin fits from the initial fit `init`: Objective()
+  // with, when huber_median_factor > 0, the threshold AdaptiveHuberPx of
+  // init's reprojection errors. Throws as ReprojectionErrorsPx.
+  ReprojectionObjectiveOptions ObjectiveFor(const Observations2D& observations, const Rig& rig,
+                                            const KinematicModel& model, const ModelFit& init) const;
   BSplineTrajectoryOptions BSpline() const;
   // The preset, then every mlp_ field that differs from its default.
   MlpTrajectoryOptions Mlp() const;

@@ -68,14 +68,9 @@ BENCHMARK(BM_TwoStageInit)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime
 // The objective with the Huber threshold of EndToEndOptions: adaptive (the
 // plugin's default, from the initial fit's errors) or the paper's fixed 1 px.
 ReprojectionObjectiveOptions Objective(const Fixture& f, bool adaptive) {
-  ReprojectionObjectiveOptions objective;
-  if (adaptive) {
-    const EndToEndOptions defaults;
-    objective.huber_px = AdaptiveHuberPx(
-        ReprojectionErrorsPx(f.observations, f.trial.rig, f.model, f.init, objective),
-        defaults.huber_median_factor, defaults.huber_px);
-  }
-  return objective;
+  EndToEndOptions options;
+  if (!adaptive) options.huber_median_factor = 0;
+  return options.ObjectiveFor(f.observations, f.trial.rig, f.model, f.init);
 }
 
 void Report(benchmark::State& state, const Fixture& f, const ModelFit& fit, double huber_px) {
@@ -88,6 +83,17 @@ void Report(benchmark::State& state, const Fixture& f, const ModelFit& fit, doub
   state.SetLabel(fit.summary.converged ? "converged" : "not converged");
 }
 
+// Times FitBSplineTrajectory from the two-stage fit and reports its counters.
+void RunFit(benchmark::State& state, const Fixture& f, const ReprojectionObjectiveOptions& objective,
+            const BSplineTrajectoryOptions& options) {
+  ModelFit fit;
+  for (auto _ : state) {
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, f.model, f.init, objective, options);
+    benchmark::DoNotOptimize(fit.coordinates.data());
+  }
+  Report(state, f, fit, objective.huber_px);
+}
+
 // FitBSplineTrajectory at the default solver settings, from the two-stage fit.
 void BM_EndToEndBSpline(benchmark::State& state) {
   const Fixture& f = F();
@@ -96,12 +102,7 @@ void BM_EndToEndBSpline(benchmark::State& state) {
   options.compress_residuals = state.range(1) != 0;
   options.sparse_library = state.range(2) ? "suite_sparse" : "eigen_sparse";
   const ReprojectionObjectiveOptions objective = Objective(f, state.range(3) != 0);
-  ModelFit fit;
-  for (auto _ : state) {
-    fit = FitBSplineTrajectory(f.observations, f.trial.rig, f.model, f.init, objective, options);
-    benchmark::DoNotOptimize(fit.coordinates.data());
-  }
-  Report(state, f, fit, objective.huber_px);
+  RunFit(state, f, objective, options);
 }
 BENCHMARK(BM_EndToEndBSpline)
     ->ArgNames({"knots", "compress", "cholmod", "adaptive_huber"})
@@ -125,12 +126,7 @@ void BM_EndToEndBSplinePreviousDefaults(benchmark::State& state) {
   options.max_iterations = 30;
   options.function_tolerance = 1e-4;
   const ReprojectionObjectiveOptions objective = Objective(f, false);
-  ModelFit fit;
-  for (auto _ : state) {
-    fit = FitBSplineTrajectory(f.observations, f.trial.rig, f.model, f.init, objective, options);
-    benchmark::DoNotOptimize(fit.coordinates.data());
-  }
-  Report(state, f, fit, objective.huber_px);
+  RunFit(state, f, objective, options);
 }
 BENCHMARK(BM_EndToEndBSplinePreviousDefaults)
     ->Unit(benchmark::kSecond)

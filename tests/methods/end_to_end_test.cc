@@ -410,6 +410,20 @@ TEST(EndToEndMethod, MlpTrajectoryThroughThePlugin) {
     for (int j = 0; j < 28; ++j) EXPECT_EQ(again.keypoints_in_world.at(t, j), r.keypoints_in_world.at(t, j));
 }
 
+TEST(EndToEndOptions, ObjectiveForScalesTheHuberThresholdToTheInit) {
+  const Synthetic s = MakeSynthetic(20, 3, true);
+  const ModelFit init = PerturbedInit(s, 0.02);
+  EndToEndOptions options;
+  const ReprojectionObjectiveOptions adaptive = options.ObjectiveFor(s.observations, s.rig, Model(), init);
+  EXPECT_EQ(adaptive.huber_px,
+            AdaptiveHuberPx(ReprojectionErrorsPx(s.observations, s.rig, Model(), init, options.Objective()),
+                            options.huber_median_factor, options.huber_px));
+  EXPECT_GT(adaptive.huber_px, options.huber_px);  // 3 px noise: well above the 1 px floor
+  EXPECT_EQ(adaptive.offset_weight, options.offset_weight);
+  options.huber_median_factor = 0;
+  EXPECT_EQ(options.ObjectiveFor(s.observations, s.rig, Model(), init).huber_px, options.huber_px);
+}
+
 TEST(EndToEndOptions, FieldsAndRules) {
   EndToEndOptions options;
   EXPECT_EQ(options.BSpline().knot_spacing_frames, BSplineTrajectoryOptions().knot_spacing_frames);
