@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -198,38 +199,48 @@ TEST_F(ReportCommand, BadInputGivesClearErrors) {
   EXPECT_THAT(log, HasSubstr("Unknown joint 'elbow'"));
 }
 
+// A hand-made results file: the given compare section, methods a and b,
+// 3 trials (s00_A_1 ... s02_A_1) of detector "det"; fill(t, m, &r) sets each
+// record's status and metrics.
+void WriteHandMadeResults(const std::string& path, const std::string& compare,
+                          const std::function<void(int, const std::string&, TaskRecord*)>& fill) {
+  ResultFile f = ResultFile::Create(path);
+  RunMetadata meta;
+  meta.config_yaml = "name: x\ncompare: " + compare + "\nmethods:\n"
+                     "  - {name: a, plugin: dlt}\n  - {name: b, plugin: dlt}\n";
+  meta.kind = "results";
+  f.WriteMeta(meta);
+  for (int t = 0; t < 3; ++t) {
+    for (const char* m : {"a", "b"}) {
+      TaskRecord r;
+      r.id = StrCat("t", t, m);
+      r.trial_id = StrCat("s0", t, "_A_1");
+      r.subject = StrCat("s0", t);
+      r.detector = "det";
+      r.method = m;
+      fill(t, m, &r);
+      f.WriteTaskRecord(r);
+    }
+  }
+}
+
 // A hand-made results file with a failed task and no trials: the report
 // still writes, counts the failure and says what it could not draw.
 TEST(Report, FailedTasksAndMissingTrialsAreReported) {
   testing::TempDir dir;
   const std::string path = dir.File("results.h5");
-  {
-    ResultFile f = ResultFile::Create(path);
-    RunMetadata meta;
-    meta.config_yaml = "name: x\ncompare: {baseline: a, tests: [paired_t, wilcoxon]}\nmethods:\n"
-                       "  - {name: a, plugin: dlt}\n  - {name: b, plugin: dlt}\n";
-    meta.kind = "results";
-    f.WriteMeta(meta);
-    for (int t = 0; t < 3; ++t) {
-      for (const char* m : {"a", "b"}) {
-        TaskRecord r;
-        r.id = StrCat("t", t, m);
-        r.trial_id = StrCat("s0", t, "_A_1");
-        r.subject = StrCat("s0", t);
-        r.detector = "det";
-        r.method = m;
-        r.status = (t == 2 && std::string(m) == "b") ? "failed" : "ok";
-        if (r.status == "ok") {
-          r.metrics = {{"gc_10px", 0.5 + 0.1 * t + (m[0] == 'b' ? 0.2 : 0)}, {"pixel_mpjpe_mm", 5.0 - t}};
-          r.gc_curve_thresholds_px = {0, 10};
-          r.gc_curve = {0, 0.5};
-        } else {
-          r.error = "did not converge";
-        }
-        f.WriteTaskRecord(r);
-      }
-    }
-  }
+  WriteHandMadeResults(path, "{baseline: a, tests: [paired_t, wilcoxon]}",
+                       [](int t, const std::string& m, TaskRecord* r) {
+                         r->status = (t == 2 && m == "b") ? "failed" : "ok";
+                         if (r->status == "ok") {
+                           r->metrics = {{"gc_10px", 0.5 + 0.1 * t + (m[0] == 'b' ? 0.2 : 0)},
+                                         {"pixel_mpjpe_mm", 5.0 - t}};
+                           r->gc_curve_thresholds_px = {0, 10};
+                           r->gc_curve = {0, 0.5};
+                         } else {
+                           r->error = "did not converge";
+                         }
+                       });
   ReportOptions o;
   o.out_dir = dir.File("out");
   std::ostringstream log;
@@ -251,28 +262,11 @@ TEST(Report, FailedTasksAndMissingTrialsAreReported) {
 TEST(Report, GcColumnFallsBackToTheLargestThreshold) {
   testing::TempDir dir;
   const std::string path = dir.File("results.h5");
-  {
-    ResultFile f = ResultFile::Create(path);
-    RunMetadata meta;
-    meta.config_yaml = "name: x\ncompare: {baseline: a}\nmethods:\n"
-                       "  - {name: a, plugin: dlt}\n  - {name: b, plugin: dlt}\n";
-    meta.kind = "results";
-    f.WriteMeta(meta);
-    for (int t = 0; t < 3; ++t) {
-      for (const char* m : {"a", "b"}) {
-        TaskRecord r;
-        r.id = StrCat("t", t, m);
-        r.trial_id = StrCat("s0", t, "_A_1");
-        r.subject = StrCat("s0", t);
-        r.detector = "det";
-        r.method = m;
-        r.status = "ok";
-        r.metrics = {{"gc_1px", 0.1 * t}, {"gc_2.5px", 0.4 + 0.1 * t + (m[0] == 'b' ? 0.1 : 0)},
-                     {"pixel_mpjpe_mm", 5.0 - t}};
-        f.WriteTaskRecord(r);
-      }
-    }
-  }
+  WriteHandMadeResults(path, "{baseline: a}", [](int t, const std::string& m, TaskRecord* r) {
+    r->status = "ok";
+    r->metrics = {{"gc_1px", 0.1 * t}, {"gc_2.5px", 0.4 + 0.1 * t + (m[0] == 'b' ? 0.1 : 0)},
+                  {"pixel_mpjpe_mm", 5.0 - t}};
+  });
   ReportOptions o;
   o.out_dir = dir.File("out");
   o.overlays = false;

@@ -346,12 +346,18 @@ TEST(FitBSplineTrajectory, BadInput) {
   EXPECT_THAT(ErrorOf([&] { Fit(s, init, options); }), HasSubstr("knot_spacing_frames"));
 }
 
-TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
-  const Synthetic s = MakeSynthetic(30, 1, false);
+// The plugin's input for a synthetic scene (the shipped model).
+MethodInput InputFor(const Synthetic& s) {
   MethodInput input;
   input.observations = &s.observations;
   input.rig = &s.rig;
   input.model = &Model();
+  return input;
+}
+
+TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
+  const Synthetic s = MakeSynthetic(30, 1, false);
+  MethodInput input = InputFor(s);
   const EndToEndMethod method{EndToEndOptions()};
   EXPECT_TRUE(method.NeedsModel());
   const Reconstruction r = method.Reconstruct(input);
@@ -383,10 +389,7 @@ TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
 // same numbers.
 TEST(EndToEndMethod, MlpTrajectoryThroughThePlugin) {
   const Synthetic s = MakeSynthetic(30, 1, false);
-  MethodInput input;
-  input.observations = &s.observations;
-  input.rig = &s.rig;
-  input.model = &Model();
+  MethodInput input = InputFor(s);
   input.seed = 11;
   EndToEndOptions options;
   options.trajectory = "mlp";
