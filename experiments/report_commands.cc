@@ -119,27 +119,6 @@ std::vector<std::string> MethodOrder(const std::vector<TaskRecord>& records, con
   return order;
 }
 
-// The GC column: GC_10 (the paper's) when the tasks have it, else the
-// largest GC threshold they have (an experiment's gc_thresholds_px need not
-// contain 10); "" when they have none (BuildTable2 then names what exists).
-std::string ChooseGcMetric(const std::vector<TaskRecord>& records) {
-  std::set<std::string> names;
-  for (const TaskRecord& r : records)
-    for (const auto& [name, value] : r.metrics) names.insert(name);
-  if (names.count("gc_10px") || names.empty()) return "gc_10px";
-  std::string best;
-  double best_px = -1;
-  for (const std::string& n : names) {
-    const std::string number = GcThresholdText(n);
-    if (number.empty()) continue;
-    char* end = nullptr;
-    const double px = std::strtod(number.c_str(), &end);
-    if (end == number.c_str() || *end != '\0') continue;
-    if (px > best_px) best_px = px, best = n;
-  }
-  return best.empty() ? "gc_10px" : best;
-}
-
 Table2Options MakeTableOptions(const RecordedConfig& config, const ReportOptions& options,
                                const std::vector<TaskRecord>& records) {
   Table2Options t;

@@ -22,6 +22,27 @@ std::string GcThresholdText(const std::string& metric) {
   return px_name ? metric.substr(3, metric.size() - 5) : "";
 }
 
+// The GC column: GC_10 (the paper's) when the tasks have it, else the
+// largest GC threshold they have (an experiment's gc_thresholds_px need not
+// contain 10).
+std::string ChooseGcMetric(const std::vector<TaskRecord>& records) {
+  std::set<std::string> names;
+  for (const TaskRecord& r : records)
+    for (const auto& [name, value] : r.metrics) names.insert(name);
+  if (names.count("gc_10px") || names.empty()) return "gc_10px";
+  std::string best;
+  double best_px = -1;
+  for (const std::string& n : names) {
+    const std::string number = GcThresholdText(n);
+    if (number.empty()) continue;
+    char* end = nullptr;
+    const double px = std::strtod(number.c_str(), &end);
+    if (end == number.c_str() || *end != '\0') continue;
+    if (px > best_px) best_px = px, best = n;
+  }
+  return best.empty() ? "gc_10px" : best;
+}
+
 namespace {
 
 constexpr const char* kKnownTests[] = {"paired_t", "wilcoxon", "bootstrap"};

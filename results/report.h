@@ -129,6 +129,11 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
 // not "gc_<d>px".
 std::string GcThresholdText(const std::string& metric);
 
+// The metric of the Table II GC column: "gc_10px" (the paper's GC_10) when
+// any record has it or no record has a GC metric, else the records' largest
+// gc_<d>px (an experiment's metrics.gc_thresholds_px need not contain 10).
+std::string ChooseGcMetric(const std::vector<TaskRecord>& records);
+
 // Writers. Markdown: a pipe table with a caption line and the notes as a
 // list. LaTeX: a booktabs table (\toprule, \cmidrule, \midrule, \bottomrule)
 // in a table environment with the notes under it. CSV: one line per (row,

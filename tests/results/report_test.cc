@@ -359,5 +359,19 @@ TEST(GcThresholdText, ThresholdOfTheRunnersGcNames) {
   EXPECT_EQ(GcThresholdText("pixel_mpjpe_mm"), "");
 }
 
+TEST(ChooseGcMetric, TenPixelsWhenPresentElseTheLargestThreshold) {
+  TaskRecord a, b;
+  a.metrics = {{"gc_1px", 0.1}, {"gc_2.5px", 0.2}, {"heldout_gc_20px", 0.3}};
+  b.metrics = {{"gc_5px", 0.4}};
+  EXPECT_EQ(ChooseGcMetric({a}), "gc_2.5px");
+  EXPECT_EQ(ChooseGcMetric({a, b}), "gc_5px");
+  b.metrics.push_back({"gc_10px", 0.5});
+  EXPECT_EQ(ChooseGcMetric({a, b}), "gc_10px");
+  EXPECT_EQ(ChooseGcMetric({}), "gc_10px");
+  TaskRecord none;
+  none.metrics = {{"pixel_mpjpe_mm", 1}};
+  EXPECT_EQ(ChooseGcMetric({none}), "gc_10px");
+}
+
 }  // namespace
 }  // namespace hb
