@@ -1,6 +1,7 @@
 #include "core/data.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "core/error.h"
@@ -83,6 +84,49 @@ const char* PointStatusName(PointStatus s) {
     case PointStatus::kNoMarker: return "no_marker";
   }
   return "unknown";
+}
+
+const char* DeterminacyName(Determinacy d) {
+  switch (d) {
+    case Determinacy::kDetermined:
+      return "determined";
+    case Determinacy::kWeak:
+      return "weak";
+    case Determinacy::kUnobserved:
+      return "unobserved";
+  }
+  return "unknown";
+}
+
+std::string DeterminacySummary(const Reconstruction& r) {
+  std::vector<std::string> unobserved, weak;
+  for (size_t q = 0; q < r.joint_determinacy.size() && q < r.joint_names.size(); ++q) {
+    if (r.joint_determinacy[q] == Determinacy::kUnobserved) unobserved.push_back(r.joint_names[q]);
+    if (r.joint_determinacy[q] != Determinacy::kWeak) continue;
+    const bool metres =
+        q < r.joint_kinds.size() && CoordinateKindUnit(r.joint_kinds[q]) == CoordinateUnit::kMetre;
+    const double v = q < r.joint_std.size() ? r.joint_std[q] : std::nan("");
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%.1f %s", v * (metres ? 1000 : 180 / M_PI),
+                  metres ? "mm" : "deg");
+    weak.push_back(StrCat(r.joint_names[q], " (std ", buf, ")"));
+  }
+  for (size_t g = 0; g < r.scale_determinacy.size() && g < r.scale_group_names.size(); ++g) {
+    if (r.scale_determinacy[g] == Determinacy::kUnobserved)
+      unobserved.push_back("scale " + r.scale_group_names[g]);
+    if (r.scale_determinacy[g] == Determinacy::kWeak)
+      weak.push_back("scale " + r.scale_group_names[g]);
+  }
+  std::string out;
+  if (!unobserved.empty()) out = "unobserved (held at neutral): " + Join(unobserved, ", ");
+  if (!weak.empty()) out += StrCat(out.empty() ? "" : "; ", "weak: ", Join(weak, ", "));
+  return out;
+}
+
+std::optional<Determinacy> DeterminacyFromName(const std::string& name) {
+  for (Determinacy d : {Determinacy::kDetermined, Determinacy::kWeak, Determinacy::kUnobserved})
+    if (name == DeterminacyName(d)) return d;
+  return std::nullopt;
 }
 
 }  // namespace hb

@@ -146,8 +146,26 @@ struct SolverSummary {
   double final_cost = 0;
   double seconds = 0;
   bool converged = false;
+  // Solves run (one per IK frame, scaling and trajectory fit) and how many of
+  // them stopped without meeting their convergence test (e.g. at their
+  // iteration limit). 0 / 0 for methods without iterative solves.
+  int solves = 0;
+  int solves_not_converged = 0;
   std::string message;
 };
+
+// How well the available keypoints determine a coordinate or scale group of
+// a model-based fit (methods/observability.h):
+enum class Determinacy : uint8_t {
+  kDetermined = 0,  // fitted from the data
+  kWeak = 1,        // fitted, but strongly confounded with other parameters
+                    // (variance inflation above the threshold): see its std
+  kUnobserved = 2,  // no available keypoint constrains it: held at its
+                    // neutral value (scales: 1), not a result
+};
+// "determined", "weak", "unobserved" (the strings stored in HDF5 results).
+const char* DeterminacyName(Determinacy d);
+std::optional<Determinacy> DeterminacyFromName(const std::string& name);
 
 // The output of a reconstruction method.
 struct Reconstruction {
@@ -163,10 +181,27 @@ struct Reconstruction {
   std::vector<double> scales;               // [S]
   std::vector<double> marker_offsets_m;     // [J][3]
   SolverSummary summary;
+  // [T] 1 = the solve that produced this frame met its convergence test
+  // (two_stage: the frame's IK; end_to_end: the trajectory fit); empty for
+  // methods without iterative solves.
+  std::vector<uint8_t> frame_converged;
+  // Observability of each coordinate [Q] and scale group [S] (empty = not
+  // analysed) and the posterior standard deviation of each, SI units (rad,
+  // m; scales dimensionless) at the method's marker noise, median over the
+  // analysed frames; NaN for unobserved ones. methods/observability.h.
+  std::vector<Determinacy> joint_determinacy;
+  std::vector<double> joint_std;
+  std::vector<Determinacy> scale_determinacy;
+  std::vector<double> scale_std;
 
   PointStatus status(int t, int j) const {
     return point_status[static_cast<size_t>(t) * keypoints_in_world.num_points() + j];
   }
 };
+
+// One line on a reconstruction's observability: "unobserved (held at
+// neutral): shoulder_elevation, scale humerus; weak: thumb_mcp_flexion (std
+// 12.3 deg)"; "" when it was not analysed or everything is determined.
+std::string DeterminacySummary(const Reconstruction& reconstruction);
 
 }  // namespace hb

@@ -11,6 +11,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/config.h"
@@ -77,23 +78,45 @@ class Registry {
   std::vector<Entry> entries_;
 };
 
+// Whether Options has `static Options FromConfig(const ConfigNode&)` (a
+// plugin whose options have a preset: the preset first, explicit keys on top).
+template <typename Options, typename = void>
+struct HasFromConfig : std::false_type {};
+template <typename Options>
+struct HasFromConfig<Options,
+                     std::void_t<decltype(Options::FromConfig(std::declval<const ConfigNode&>()))>>
+    : std::true_type {};
+
+// A plugin's options from its config node into *options (default
+// constructed): Options::FromConfig when it has one, else every key applied
+// to the defaults; then Check().
+template <typename Options>
+void ReadPluginOptions(const ConfigNode& node, Options* options) {
+  if constexpr (HasFromConfig<Options>::value) {
+    *options = Options::FromConfig(node);
+  } else {
+    Options::Fields().Apply(node, options, PluginMetaKeys());
+    options->Check();
+  }
+}
+
 // Registers plugin Impl, constructible from Options, where Options has
-// `static const OptionFields<Options>& Fields()` and `void Check() const`.
+// `static const OptionFields<Options>& Fields()` and `void Check() const`
+// (and optionally FromConfig, see HasFromConfig). The effective options
+// dumped for task ids are the ones the plugin runs with.
 template <typename Impl, typename Options, typename Interface>
 void RegisterPlugin(Registry<Interface>* registry, const std::string& name,
                     const std::string& summary) {
   registry->Add({name, summary,
                  [](const ConfigNode& node) -> std::unique_ptr<Interface> {
                    Options options;
-                   Options::Fields().Apply(node, &options, PluginMetaKeys());
-                   options.Check();
+                   ReadPluginOptions(node, &options);
                    return std::make_unique<Impl>(options);
                  },
                  Options::Fields().Describe(),
                  [](const ConfigNode& node) {
                    Options options;
-                   Options::Fields().Apply(node, &options, PluginMetaKeys());
-                   options.Check();
+                   ReadPluginOptions(node, &options);
                    return Options::Fields().Dump(options);
                  }});
 }

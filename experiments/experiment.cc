@@ -417,6 +417,13 @@ ExperimentSpec LoadExperiment(const std::string& path, const Plugins& plugins) {
   return ParseExperiment(LoadYamlFile(path), plugins);
 }
 
+namespace {
+std::string WithoutFinalNewline(std::string s) {
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  return s;
+}
+}  // namespace
+
 ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugins) {
   ExpandedExperiment out;
   // Cartesian product of the sweep, last axis fastest.
@@ -498,10 +505,12 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
             cfg.Set("marker_map_hash", ConfigNode::Scalar(map_hash));
           cfg.Set("marker_map", ConfigNode::Scalar(point.marker_map));
           cfg.Set("trial", ConfigNode::Scalar(t.trial_id));
+          t.trial_data_config = WithoutFinalNewline(cfg.ToYaml());
           ConfigNode dn = det.effective;
           dn.Set("name", ConfigNode::Scalar(det.name));
           dn.Set("plugin", ConfigNode::Scalar(det.plugin));
           cfg.Set("detector", dn);
+          t.detections_config = WithoutFinalNewline(cfg.ToYaml());
           ConfigNode mn = method.effective;
           mn.Set("name", ConfigNode::Scalar(method.name));
           mn.Set("plugin", ConfigNode::Scalar(method.plugin));

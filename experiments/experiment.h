@@ -111,6 +111,12 @@ struct TaskSpec {
   const PluginEntry* detector = nullptr;  // points into `experiment`
   const PluginEntry* method = nullptr;
   std::string effective_config;  // YAML text: everything that determines the result
+  // The parts of effective_config that determine the trial's data (experiment,
+  // seed, data, model and its hashes, trial) and, with the detector, its
+  // detections: built from the same structured config (each is a prefix of
+  // effective_config), hashed for the trial-data and detections ids.
+  std::string trial_data_config;
+  std::string detections_config;
 };
 
 // The experiment at each sweep point (one element when there is no sweep).

@@ -1,19 +1,20 @@
 #include "experiments/report_commands.h"
 
+#include <mujoco/mujoco.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
-#include <optional>
-#include <set>
-
-#include <mujoco/mujoco.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
+#include <set>
 
 #include "core/error.h"
 #include "experiments/experiment.h"
@@ -248,6 +249,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
     std::string label;
     std::vector<std::string> names;
     const std::vector<double>* values;
+    const Reconstruction* rec = nullptr;  // nullptr for the ground truth
   };
   std::vector<Source> sources;
   if (trial.ground_truth && !trial.ground_truth->joint_names.empty()) {
@@ -271,7 +273,8 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
       rec_methods.push_back(m);
     }
   }
-  for (size_t i = 0; i < recs.size(); ++i) sources.push_back({rec_methods[i], recs[i].joint_names, &recs[i].joint_angles});
+  for (size_t i = 0; i < recs.size(); ++i)
+    sources.push_back({rec_methods[i], recs[i].joint_names, &recs[i].joint_angles, &recs[i]});
   if (!without.empty()) {
     summary->notes.push_back("joint angles: " + Join(without, ", ") +
                              " report no joint angles (3D keypoints only): not in the joint-angle figure");
@@ -316,8 +319,24 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
       const size_t q = it - sources[s].names.begin();
       const size_t Q = sources[s].names.size();
       if (sources[s].values->size() != Q * static_cast<size_t>(T)) continue;
+      // A coordinate the method's keypoints do not determine is not a
+      // result (held at neutral, docs/methods/observability.md); a weak one
+      // is plotted with its standard deviation in the label.
+      const Reconstruction* rec = sources[s].rec;
+      const bool analysed = rec && rec->joint_determinacy.size() == Q;
+      if (analysed && rec->joint_determinacy[q] == Determinacy::kUnobserved) {
+        summary->notes.push_back("joint angles: " + sources[s].label + " does not determine " +
+                                 joint + " from its keypoints (held at neutral): not plotted");
+        continue;
+      }
       Series series;
       series.label = sources[s].label;
+      if (analysed && rec->joint_determinacy[q] == Determinacy::kWeak &&
+          q < rec->joint_std.size()) {
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), " (weak: std %.1f deg)", rec->joint_std[q] * 180 / M_PI);
+        series.label += buf;
+      }
       const bool gt = s == 0 && trial.ground_truth && sources[0].label == "ground truth";
       const size_t color = std::find(order.begin(), order.end(), sources[s].label) - order.begin();
       series.color = gt ? Color{0, 0, 0} : PaletteColor(static_cast<int>(color));

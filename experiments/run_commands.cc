@@ -87,6 +87,7 @@ void PrintRunTable(const std::string& results_path, std::ostream& out) {
   struct Row {
     std::string detector, method, sweep;
     int failed = 0;
+    int not_converged = 0;
     std::map<std::string, std::vector<double>> values;
   };
   std::vector<Row> rows;
@@ -96,10 +97,11 @@ void PrintRunTable(const std::string& results_path, std::ostream& out) {
       return row.detector == r.detector && row.method == r.method;
     });
     if (it == rows.end()) {
-      rows.push_back({r.detector, r.method, r.sweep_label, 0, {}});
+      rows.push_back({r.detector, r.method, r.sweep_label, 0, 0, {}});
       it = rows.end() - 1;
     }
     if (r.status != "ok") ++it->failed;
+    if (r.status == "ok" && !r.converged()) ++it->not_converged;
     for (const auto& [name, value] : r.metrics) it->values[name].push_back(value);
   }
   std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
@@ -108,9 +110,10 @@ void PrintRunTable(const std::string& results_path, std::ostream& out) {
   const std::vector<std::string> columns = {"gc_10px", "pixel_mpjpe_mm", "true_mpjpe_hand_mm"};
   bool sweep = false;
   for (const Row& row : rows) sweep = sweep || !row.sweep.empty();
-  out << "\n| detector | method |" << (sweep ? " sweep point |" : "") << " n | failed |";
+  out << "\n| detector | method |" << (sweep ? " sweep point |" : "")
+      << " n | failed | not conv. |";
   for (const std::string& c : columns) out << " " << c << " |";
-  out << "\n|---|---|" << (sweep ? "---|" : "") << "---|---|";
+  out << "\n|---|---|" << (sweep ? "---|" : "") << "---|---|---|";
   for (size_t i = 0; i < columns.size(); ++i) out << "---|";
   out << "\n";
   char buf[64];
@@ -119,7 +122,7 @@ void PrintRunTable(const std::string& results_path, std::ostream& out) {
     for (const auto& [name, v] : row.values) n = std::max(n, v.size());
     out << "| " << row.detector << " | " << row.method << " |";
     if (sweep) out << " " << row.sweep << " |";
-    out << " " << n << " | " << row.failed << " |";
+    out << " " << n << " | " << row.failed << " | " << row.not_converged << " |";
     for (const std::string& c : columns) {
       auto it = row.values.find(c);
       if (it == row.values.end() || it->second.empty()) {
@@ -133,7 +136,8 @@ void PrintRunTable(const std::string& results_path, std::ostream& out) {
     }
     out << "\n";
   }
-  out << "(means over trials; docs/metrics.md defines each metric)\n";
+  out << "(means over trials; not conv. = tasks whose fit stopped without meeting its convergence "
+         "test; docs/metrics.md defines each metric)\n";
 }
 
 ExperimentSpec LoadRunExperiment(const std::string& out_dir, const Plugins& plugins) {

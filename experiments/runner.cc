@@ -91,6 +91,8 @@ TaskState ProbeTaskFile(const std::string& path, const TaskSpec& task, std::stri
     if (r.status == "ok") {
       // The reconstruction must be readable too.
       f.ReadReconstruction(r.trial_id, r.detector, r.method);
+      if (!r.converged())
+        *detail = StrCat(r.solves_not_converged, " of ", r.solves, " solves did not converge");
       return TaskState::kOk;
     }
     *detail = r.error;
@@ -237,11 +239,6 @@ void HeldOutMetrics(const ExperimentSpec& point, const Trial& trial, const Obser
   record->notes.push_back(StrCat("held-out gc: mean over ", cameras, " of ", C, " cameras"));
 }
 
-struct TaskOutcome {
-  TaskRecord record;
-  std::optional<Reconstruction> reconstruction;
-};
-
 // Formats seconds as m:ss.
 std::string Clock2(double s) {
   const int total = static_cast<int>(s + 0.5);
@@ -253,14 +250,10 @@ std::string Clock2(double s) {
 std::string TrialDataId(const ExperimentSpec& point, const TaskSpec& task) {
   (void)point;
   // Everything but the detector and method: the data, model and trial.
-  std::string cfg = task.effective_config;
-  const size_t det = cfg.find("\ndetector:");
-  return StableId(cfg.substr(0, det));
+  return StableId(task.trial_data_config);
 }
 
-std::string DetectionsConfig(const TaskSpec& task) {
-  return task.effective_config.substr(0, task.effective_config.find("\nmethod:"));
-}
+std::string DetectionsConfig(const TaskSpec& task) { return task.detections_config; }
 
 std::string DetectionsId(const ExperimentSpec& point, const TaskSpec& task) {
   (void)point;
@@ -419,6 +412,18 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
         for (const std::string& w : RecordingWarnings(point, t.trial_id))
           record.notes.push_back("warning: " + w);
       rec = method->Reconstruct(in);
+      record.solves = rec->summary.solves;
+      record.solves_not_converged = rec->summary.solves_not_converged;
+      if (rec->summary.solves_not_converged > 0) {
+        const std::string what = StrCat(rec->summary.solves_not_converged, " of ",
+                                        rec->summary.solves, " solves of method '", t.method->name,
+                                        "' stopped without meeting their convergence test");
+        if (point.metrics.require_convergence)
+          HB_THROW("did not converge: ", what, " (metrics.require_convergence: true)");
+        record.notes.push_back("not converged: " + what);
+      }
+      const std::string determinacy = DeterminacySummary(*rec);
+      if (!determinacy.empty()) record.notes.push_back("observability: " + determinacy);
       ComputeMetrics(point, trial, obs, *rec, &record);
       if (point.metrics.held_out_camera) HeldOutMetrics(point, trial, obs, *method, in, &record);
       record.status = "ok";
@@ -482,7 +487,12 @@ RunStatus InspectRun(const ExperimentSpec& spec, const Plugins& plugins, const s
   for (const TaskSpec& t : expanded.tasks) {
     std::string detail;
     switch (ProbeTaskFile(TaskPath(out_dir, t.id), t, &detail)) {
-      case TaskState::kOk: s.done.push_back(t.id); break;
+      case TaskState::kOk:
+        s.done.push_back(t.id);
+        if (!detail.empty())
+          s.not_converged.push_back(StrCat(t.id, " (", t.trial_id, " ", t.detector->name, " ",
+                                           t.method->name, "): ", detail));
+        break;
       case TaskState::kFailed: s.failed.push_back(t.id + ": " + detail); break;
       case TaskState::kCorrupt: s.corrupt.push_back(t.id + ": " + detail); break;
       case TaskState::kMissing:
@@ -496,9 +506,11 @@ RunStatus InspectRun(const ExperimentSpec& spec, const Plugins& plugins, const s
 }
 
 void PrintRunStatus(const RunStatus& s, std::ostream& out) {
-  out << s.total << " tasks: " << s.done.size() << " done, " << s.failed.size() << " failed, "
-      << s.missing.size() << " missing, " << s.corrupt.size() << " unreadable\n";
+  out << s.total << " tasks: " << s.done.size() << " done (" << s.not_converged.size()
+      << " not converged), " << s.failed.size() << " failed, " << s.missing.size() << " missing, "
+      << s.corrupt.size() << " unreadable\n";
   for (const std::string& f : s.failed) out << "  failed  " << f << "\n";
+  for (const std::string& n : s.not_converged) out << "  not converged " << n << "\n";
   for (const std::string& m : s.missing) out << "  missing " << m << "\n";
   for (const std::string& c : s.corrupt) out << "  unreadable " << c << "\n";
 }

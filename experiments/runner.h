@@ -72,6 +72,9 @@ std::string DetectorLabel(const TaskSpec& task, bool has_sweep);
 struct RunStatus {
   int total = 0;
   std::vector<std::string> done;     // task ids with an "ok" result
+  // "id (trial detector method): k of n solves did not converge" for the ok
+  // tasks whose method had a solve that did not meet its convergence test.
+  std::vector<std::string> not_converged;
   std::vector<std::string> failed;   // "id: message"
   std::vector<std::string> missing;  // "id (trial detector method)"
   std::vector<std::string> corrupt;  // unreadable or stale task files

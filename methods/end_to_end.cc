@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "methods/inverse_kinematics.h"
 #include "methods/two_stage.h"
 
 namespace hb {
@@ -26,9 +27,9 @@ void CheckObjectiveOptions(const ReprojectionObjectiveOptions& o) {
   if (!(o.offset_weight >= 0))
     HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", o.offset_weight,
              ". Violated constraint: offset_weight >= 0");
-  if (!(o.min_confidence >= 0 && o.min_confidence < 1))
+  if (!(o.min_confidence >= 0 && o.min_confidence <= 1))
     HB_THROW("ReprojectionObjectiveOptions::min_confidence = ", o.min_confidence,
-             ". Violated constraint: 0 <= min_confidence < 1");
+             ". Violated constraint: 0 <= min_confidence <= 1");
 }
 
 // One detection of a (frame, keypoint) residual block.
@@ -369,6 +370,26 @@ class BSplineProblem {
       }
   }
 
+  // Coordinates and scale groups that keep their starting values
+  // (methods/observability.h): the entries of every control point of their
+  // group, the entries of the scales block.
+  void Hold(const std::vector<int>& coordinates, const std::vector<int>& scales) {
+    for (size_t g = 0; g < data_.groups.size(); ++g) {
+      std::vector<int> entries;
+      for (size_t p = 0; p < data_.groups[g].size(); ++p)
+        if (std::find(coordinates.begin(), coordinates.end(), data_.groups[g][p]) !=
+            coordinates.end())
+          entries.push_back(static_cast<int>(p));
+      for (int k = 0; k < data_.num_control_points; ++k) {
+        double* block = data_.ControlPoint(static_cast<int>(g), k);
+        if (problem_->HasParameterBlock(block))
+          HoldEntries(problem_.get(), block, static_cast<int>(data_.groups[g].size()), entries);
+      }
+    }
+    if (problem_->HasParameterBlock(data_.Scales()))
+      HoldEntries(problem_.get(), data_.Scales(), data_.model->num_scales(), scales);
+  }
+
   void SetValues(const SplineControlPoints& control, const Eigen::VectorXd& scales,
                  const MarkerPoints& offsets) {
     for (size_t g = 0; g < data_.groups.size(); ++g)
@@ -573,7 +594,15 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
     const Coordinate& c = model.coordinates()[i];
     if (c.limited) control.col(i) = control.col(i).cwiseMax(c.lower).cwiseMin(c.upper);
   }
-  const Eigen::VectorXd scales = init.scales.cwiseMax(options.min_scale).cwiseMin(options.max_scale);
+  Eigen::VectorXd scales = init.scales.cwiseMax(options.min_scale).cwiseMin(options.max_scale);
+  // The parameters the data do not determine stay at their neutral values
+  // (the init's gauge, methods/observability.h): a spline whose control
+  // points are all v is v everywhere.
+  const std::vector<int> held = init.observability.UnobservedCoordinates();
+  const std::vector<int> held_scales = init.observability.UnobservedScales();
+  const Eigen::VectorXd neutral = model.NeutralCoordinates();
+  for (int c : held) control.col(c).setConstant(neutral[c]);
+  for (int g : held_scales) scales[g] = 1;
 
   BSplineProblem problem(observations, rig, model, spline, objective, options.compress_residuals,
                          options.num_threads);
@@ -582,6 +611,7 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
              observations.num_frames(), " frames, ", observations.num_cameras(), " cameras)");
   problem.SetValues(control, scales, init.offsets);
   problem.SetBounds(options.min_scale, options.max_scale);
+  problem.Hold(held, held_scales);
 
   ceres::Solver::Options solver;
   solver.minimizer_type = ceres::TRUST_REGION;
@@ -627,6 +657,10 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   fit.summary.initial_cost = summary.initial_cost;
   fit.summary.final_cost = summary.final_cost;
   fit.summary.converged = summary.termination_type == ceres::CONVERGENCE;
+  fit.summary.solves = 1;
+  fit.summary.solves_not_converged = fit.summary.converged ? 0 : 1;
+  fit.frame_converged.assign(T, usable_solution && fit.summary.converged ? 1 : 0);
+  fit.observability = init.observability;
   fit.summary.message =
       StrCat("bspline: ", spline.num_control_points(), " control points x ", Q, " coordinates, ",
              problem.num_detections(), " (frame, keypoint) blocks; ", valid, " valid and ", T - valid,
@@ -680,11 +714,13 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
   using O = EndToEndOptions;
   static const auto* f =
       &(*new OptionFields<O>("EndToEndOptions"))
-           .Add("trajectory", &O::trajectory, "",
-                "trajectory representation: bspline (Levenberg-Marquardt) or mlp (paper F.1, AdamW)",
-                Rule::OneOf({"bspline", "mlp"}))
+           .Add(
+               "trajectory", &O::trajectory, "",
+               "trajectory representation: bspline (Levenberg-Marquardt) or mlp (paper F.1, AdamW)",
+               Rule::OneOf({"bspline", "mlp"}))
            .Add("huber_px", &O::huber_px, "px",
-                "Huber threshold on the reprojection error norm (paper F.4); with huber_median_factor "
+                "Huber threshold on the reprojection error norm (paper F.4); with "
+                "huber_median_factor "
                 "> 0 its floor",
                 Rule::Positive())
            .Add("huber_median_factor", &O::huber_median_factor, "",
@@ -695,13 +731,25 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
                 "lambda_beta: weight of the mean squared marker offset (paper F.4)",
                 Rule::NonNegative())
            .Add("min_confidence", &O::min_confidence, "",
-                "detections with confidence <= this are ignored", Rule::Range(0, 1, false, true))
+                "detections below this confidence are ignored (also by the two-stage init)",
+                Rule::UnitInterval())
            .Add("knot_spacing_frames", &O::knot_spacing_frames, "frames",
                 "bspline: knot spacing in mean frame intervals", Rule::Positive())
            .Add("max_iterations", &O::max_iterations, "",
                 "bspline: Levenberg-Marquardt iteration limit", Rule::AtLeast(1))
            .Add("function_tolerance", &O::function_tolerance, "",
                 "bspline: stop when the relative cost decrease is below this", Rule::Positive())
+           .Add("parameter_tolerance", &O::parameter_tolerance, "",
+                "bspline: stop when the relative step size is below this", Rule::Positive())
+           .Add("gradient_tolerance", &O::gradient_tolerance, "",
+                "bspline: stop when the max-norm of the projected gradient is below this",
+                Rule::Positive())
+           .Add("compress_residuals", &O::compress_residuals, "",
+                "bspline: compress each (frame, keypoint) block's rows to 4 (exact for the "
+                "Gauss-Newton model)")
+           .Add("init_smoothing", &O::init_smoothing, "",
+                "bspline: second-difference smoothing of the initial control-point fit",
+                Rule::NonNegative())
            .Add("linear_solver", &O::linear_solver, "", "bspline: linear solver of the LM steps",
                 Rule::OneOf({"sparse_normal_cholesky", "sparse_schur"}))
            .Add("sparse_library", &O::sparse_library, "",
@@ -713,7 +761,8 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
                 "bspline: solver threads; 1 = bit-reproducible, > 1 is faster but not",
                 Rule::AtLeast(1))
            .Add("mlp_preset", &O::mlp_preset, "",
-                "mlp: default (CPU sizes) or paper (F.5 sizes; fields left at their default take it)",
+                "mlp: preset the mlp_ fields start from, default (CPU sizes) or paper (F.5 sizes); "
+                "explicit mlp_ keys win",
                 Rule::OneOf({"default", "paper"}))
            .Add("mlp_hidden_widths", &O::mlp_hidden_widths, "", "mlp: hidden layer widths",
                 Rule::AtLeast(1))
@@ -744,22 +793,53 @@ void EndToEndOptions::Check() const {
 }
 
 MlpTrajectoryOptions EndToEndOptions::Mlp() const {
-  const MlpTrajectoryOptions defaults;
-  MlpTrajectoryOptions o = mlp_preset == "paper" ? MlpTrajectoryOptions::PaperPreset() : defaults;
-  if (mlp_hidden_widths != defaults.hidden_widths) o.hidden_widths = mlp_hidden_widths;
-  if (mlp_encoding_frequencies != defaults.encoding_frequencies)
-    o.encoding_frequencies = mlp_encoding_frequencies;
-  if (mlp_iterations != defaults.iterations) o.iterations = mlp_iterations;
-  if (mlp_learning_rate_initial != defaults.learning_rate_initial)
-    o.learning_rate_initial = mlp_learning_rate_initial;
-  if (mlp_learning_rate_final != defaults.learning_rate_final)
-    o.learning_rate_final = mlp_learning_rate_final;
-  if (mlp_beta1 != defaults.beta1) o.beta1 = mlp_beta1;
-  if (mlp_beta2 != defaults.beta2) o.beta2 = mlp_beta2;
-  if (mlp_epsilon != defaults.epsilon) o.epsilon = mlp_epsilon;
-  if (mlp_weight_decay != defaults.weight_decay) o.weight_decay = mlp_weight_decay;
-  if (mlp_pretrain_iterations != defaults.pretrain_iterations)
-    o.pretrain_iterations = mlp_pretrain_iterations;
+  MlpTrajectoryOptions o;
+  o.hidden_widths = mlp_hidden_widths;
+  o.encoding_frequencies = mlp_encoding_frequencies;
+  o.iterations = mlp_iterations;
+  o.learning_rate_initial = mlp_learning_rate_initial;
+  o.learning_rate_final = mlp_learning_rate_final;
+  o.beta1 = mlp_beta1;
+  o.beta2 = mlp_beta2;
+  o.epsilon = mlp_epsilon;
+  o.weight_decay = mlp_weight_decay;
+  o.pretrain_iterations = mlp_pretrain_iterations;
+  return o;
+}
+
+void EndToEndOptions::ApplyMlpPreset() {
+  MlpTrajectoryOptions p;
+  if (mlp_preset == "paper") {
+    p = MlpTrajectoryOptions::PaperPreset();
+  } else if (mlp_preset != "default") {
+    HB_THROW(UnknownNameMessage("end_to_end mlp_preset", mlp_preset, {"default", "paper"}));
+  }
+  mlp_hidden_widths = p.hidden_widths;
+  mlp_encoding_frequencies = p.encoding_frequencies;
+  mlp_iterations = p.iterations;
+  mlp_learning_rate_initial = p.learning_rate_initial;
+  mlp_learning_rate_final = p.learning_rate_final;
+  mlp_beta1 = p.beta1;
+  mlp_beta2 = p.beta2;
+  mlp_epsilon = p.epsilon;
+  mlp_weight_decay = p.weight_decay;
+  mlp_pretrain_iterations = p.pretrain_iterations;
+}
+
+EndToEndOptions EndToEndOptions::FromConfig(const ConfigNode& node) {
+  EndToEndOptions o;
+  if (node.IsMap()) {
+    if (const ConfigNode* p = node.Find("mlp_preset")) {
+      o.mlp_preset = ParseString(*p, "mlp_preset");
+      try {
+        o.ApplyMlpPreset();
+      } catch (const Error& e) {
+        HB_THROW(p->Where(), ": key 'mlp_preset': ", e.what());
+      }
+    }
+  }
+  Fields().Apply(node, &o, PluginMetaKeys());
+  o.Check();
   return o;
 }
 
@@ -787,6 +867,10 @@ BSplineTrajectoryOptions EndToEndOptions::BSpline() const {
   o.knot_spacing_frames = knot_spacing_frames;
   o.max_iterations = max_iterations;
   o.function_tolerance = function_tolerance;
+  o.parameter_tolerance = parameter_tolerance;
+  o.gradient_tolerance = gradient_tolerance;
+  o.compress_residuals = compress_residuals;
+  o.init_smoothing = init_smoothing;
   o.linear_solver = linear_solver;
   o.sparse_library = sparse_library;
   o.min_scale = min_scale;
@@ -823,8 +907,22 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
     fit = FitMlpTrajectory(observations, *input.rig, *input.model, init, objective,
                            options_.Mlp(), input.seed);
   }
-  fit.summary.message =
-      StrCat("init two_stage (", init.summary.seconds, " s); ", huber_note, "; ", fit.summary.message);
+  // The strength of the fitted parameters at the fitted poses, with the
+  // markers seen by at least two cameras per frame (the init's gauge).
+  ObservabilityOptions observability;
+  // The marker noise of the two-stage fit (its RMS 3D residual).
+  if (init.observability.marker_sigma_m > 0)
+    observability.marker_sigma_m = init.observability.marker_sigma_m;
+  observability.offset_sigma_m = two_stage.offset_sigma_m;
+  fit.observability = AnalyzeObservability(
+      *input.model, init.observability, fit.coordinates, fit.frame_status, fit.scales, fit.offsets,
+      ObservedMarkersPerFrame(observations,
+                              MarkerIndexForKeypoints(*input.model, observations.keypoints()),
+                              input.model->num_markers(), options_.min_confidence),
+      observability);
+  fit.summary.message = StrCat("init two_stage (", init.summary.seconds, " s, ",
+                               init.summary.solves_not_converged, " of ", init.summary.solves,
+                               " solves not converged); ", huber_note, "; ", fit.summary.message);
   fit.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ModelFitToReconstruction(*input.model, observations.keypoints(), fit);
 }

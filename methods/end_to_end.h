@@ -162,19 +162,28 @@ struct EndToEndOptions {
   double huber_px = 1;
   double huber_median_factor = 3;
   double offset_weight = 1e3;
+  // Detections with a confidence below this are ignored (the same rule as
+  // every triangulation-based method: kept when confidence >= min_confidence
+  // and > 0); also the two-stage initialisation's min_confidence.
   double min_confidence = 0;
   // B-spline fit (BSplineTrajectoryOptions).
   double knot_spacing_frames = BSplineTrajectoryOptions().knot_spacing_frames;
   int max_iterations = BSplineTrajectoryOptions().max_iterations;
   double function_tolerance = BSplineTrajectoryOptions().function_tolerance;
+  double parameter_tolerance = BSplineTrajectoryOptions().parameter_tolerance;
+  double gradient_tolerance = BSplineTrajectoryOptions().gradient_tolerance;
+  bool compress_residuals = BSplineTrajectoryOptions().compress_residuals;
+  double init_smoothing = BSplineTrajectoryOptions().init_smoothing;
   std::string linear_solver = BSplineTrajectoryOptions().linear_solver;
   std::string sparse_library = BSplineTrajectoryOptions().sparse_library;
   double min_scale = BSplineTrajectoryOptions().min_scale;
   double max_scale = BSplineTrajectoryOptions().max_scale;
   int num_threads = BSplineTrajectoryOptions().num_threads;
   // MLP fit (MlpTrajectoryOptions, methods/mlp_trajectory.h). mlp_preset
-  // "default" = MlpTrajectoryOptions(), "paper" = PaperPreset(); with
-  // "paper", every mlp_ field left at its default value takes the paper's.
+  // names the preset the mlp_ fields start from: "default" =
+  // MlpTrajectoryOptions(), "paper" = PaperPreset(). FromConfig applies it
+  // (ApplyMlpPreset) before the keys given explicitly, so explicit keys win;
+  // the mlp_ fields are then exactly what runs (Mlp() copies them).
   std::string mlp_preset = "default";
   std::vector<int> mlp_hidden_widths = MlpTrajectoryOptions().hidden_widths;
   int mlp_encoding_frequencies = MlpTrajectoryOptions().encoding_frequencies;
@@ -195,8 +204,15 @@ struct EndToEndOptions {
   ReprojectionObjectiveOptions ObjectiveFor(const Observations2D& observations, const Rig& rig,
                                             const KinematicModel& model, const ModelFit& init) const;
   BSplineTrajectoryOptions BSpline() const;
-  // The preset, then every mlp_ field that differs from its default.
+  // The mlp_ fields as MlpTrajectoryOptions.
   MlpTrajectoryOptions Mlp() const;
+  // Sets every mlp_ field from the preset named by mlp_preset; throws
+  // hb::Error for an unknown preset.
+  void ApplyMlpPreset();
+  // Options from a method's config node: mlp_preset first (ApplyMlpPreset),
+  // then every explicit key on top, then Check(). Throws hb::Error naming
+  // the key.
+  static EndToEndOptions FromConfig(const ConfigNode& node);
   // The field rules plus min_scale < max_scale; throws hb::Error naming the field.
   void Check() const;
   static const OptionFields<EndToEndOptions>& Fields();

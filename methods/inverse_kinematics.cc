@@ -13,6 +13,16 @@
 
 namespace hb {
 
+void HoldEntries(ceres::Problem* problem, double* block, int size, const std::vector<int>& held) {
+  if (held.empty()) return;
+  for (int i : held) HB_CHECK(i >= 0 && i < size, "held entry ", i, " of a block of ", size);
+  if (static_cast<int>(held.size()) >= size) {
+    problem->SetParameterBlockConstant(block);
+    return;
+  }
+  problem->SetManifold(block, new ceres::SubsetManifold(size, held));
+}
+
 int MarkerTargets::NumActive() const {
   int n = 0;
   for (Eigen::Index m = 0; m < weights.size(); ++m) n += weights[m] > 0;
@@ -289,7 +299,8 @@ bool AlignRoot(const KinematicModel& model, const Eigen::VectorXd& scales,
 
 SolveOutcome SolveIk(const KinematicModel& model, const Eigen::VectorXd& scales,
                      const MarkerPoints& offsets, const MarkerTargets& targets,
-                     const SolveLimits& limits, Eigen::VectorXd* coordinates) {
+                     const SolveLimits& limits, Eigen::VectorXd* coordinates,
+                     const std::vector<int>& held) {
   CheckTargets(model, targets);
   HB_CHECK(coordinates->size() == model.num_coordinates(), "SolveIk: ", coordinates->size(),
            " coordinates for ", model.num_coordinates());
@@ -303,6 +314,7 @@ SolveOutcome SolveIk(const KinematicModel& model, const Eigen::VectorXd& scales,
   problem.AddResidualBlock(new MarkerCost(model, targets, 1.0, false, scales, offsets), nullptr,
                            q.data());
   SetCoordinateBounds(model, &problem, q.data());
+  HoldEntries(&problem, q.data(), model.num_coordinates(), held);
   ceres::Solver::Options options = SolverOptions(limits);
   options.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
@@ -354,6 +366,7 @@ SolveOutcome FitScaling(const KinematicModel& model, const std::vector<MarkerTar
         new MarkerCost(model, targets[f], 1.0 / settings.marker_sigma_m, true, {}, {}), nullptr,
         q(f), s, o);
     SetCoordinateBounds(model, &problem, q(f));
+    HoldEntries(&problem, q(f), Q, settings.held_coordinates);
     ordering->AddElementToGroup(q(f), 0);
   }
   if (problem.NumResidualBlocks() == 0) {
@@ -366,6 +379,7 @@ SolveOutcome FitScaling(const KinematicModel& model, const std::vector<MarkerTar
     problem.SetParameterLowerBound(s, g, settings.min_scale);
     problem.SetParameterUpperBound(s, g, settings.max_scale);
   }
+  HoldEntries(&problem, s, G, settings.held_scales);
   ordering->AddElementToGroup(s, 1);
   ordering->AddElementToGroup(o, 1);
 

@@ -20,6 +20,7 @@
 
 namespace ceres {
 class CostFunction;
+class Problem;
 }
 
 namespace hb {
@@ -79,11 +80,14 @@ bool AlignRoot(const KinematicModel& model, const Eigen::VectorXd& scales,
                Eigen::VectorXd* coordinates);
 
 // Weighted marker least squares for one frame, from *coordinates (the warm
-// start, clamped into the limits first) with scales and offsets fixed.
-// Writes the solution into *coordinates when the outcome is usable.
+// start, clamped into the limits first) with scales and offsets fixed; the
+// coordinates listed in `held` keep their (clamped) starting values (the
+// unobserved ones, methods/observability.h). Writes the solution into
+// *coordinates when the outcome is usable.
 SolveOutcome SolveIk(const KinematicModel& model, const Eigen::VectorXd& scales,
                      const MarkerPoints& offsets, const MarkerTargets& targets,
-                     const SolveLimits& limits, Eigen::VectorXd* coordinates);
+                     const SolveLimits& limits, Eigen::VectorXd* coordinates,
+                     const std::vector<int>& held = {});
 
 // The cost functions of the solves below, exposed for derivative tests.
 // Marker residuals sqrt(w_m) * inverse_sigma * (x_m - y_m), 3 per marker with
@@ -99,6 +103,11 @@ ceres::CostFunction* NewMarkerCost(const KinematicModel& model, const MarkerTarg
 // The offsets' prior: residuals offset / sigma over one block of `size` values.
 ceres::CostFunction* NewOffsetPrior(int size, double inverse_sigma);
 
+// Holds the entries `held` (sorted or not, each in [0, size)) of a parameter
+// block of `size` values at their current values: a ceres::SubsetManifold,
+// or a constant block when every entry is held. No-op for an empty list.
+void HoldEntries(ceres::Problem* problem, double* block, int size, const std::vector<int>& held);
+
 // Settings of FitScaling.
 struct ScalingSettings {
   double marker_sigma_m = 0.005;  // data term: w |x - y|^2 / marker_sigma_m^2
@@ -106,6 +115,10 @@ struct ScalingSettings {
   double min_scale = 0.5;         // bounds of every scale
   double max_scale = 2;
   SolveLimits limits;
+  // Coordinates (of every frame's pose) and scale groups that keep their
+  // starting values (methods/observability.h).
+  std::vector<int> held_coordinates;
+  std::vector<int> held_scales;
 };
 
 // Fits scales [G], marker offsets [M x 3] (body frames) and one coordinate

@@ -280,6 +280,10 @@ MlpTrajectoryProblem::MlpTrajectoryProblem(const Observations2D& observations, c
 
   // Output map per coordinate, centred on the init's mean.
   bounded_.assign(Q, false);
+  held_.assign(Q, false);
+  neutral_ = model.NeutralCoordinates();
+  for (int c : init.observability.UnobservedCoordinates()) held_[c] = true;
+  held_scales_ = init.observability.UnobservedScales();
   lower_.resize(Q);
   upper_.resize(Q);
   mean_.resize(Q);
@@ -349,6 +353,7 @@ void MlpTrajectoryProblem::ProjectScales() {
   const int P = mlp_.num_parameters();
   for (int g = 0; g < model_.num_scales(); ++g)
     x_[P + g] = std::clamp(x_[P + g], kMinScale, kMaxScale);
+  for (int g : held_scales_) x_[P + g] = 1;
 }
 
 void MlpTrajectoryProblem::MapOutputs(const Eigen::MatrixXd& y, Eigen::MatrixXd* q,
@@ -358,7 +363,10 @@ void MlpTrajectoryProblem::MapOutputs(const Eigen::MatrixXd& y, Eigen::MatrixXd*
   if (dq_dy) dq_dy->resize(Q, y.cols());
   for (int t = 0; t < y.cols(); ++t)
     for (int i = 0; i < Q; ++i) {
-      if (bounded_[i]) {
+      if (held_[i]) {
+        (*q)(i, t) = neutral_[i];
+        if (dq_dy) (*dq_dy)(i, t) = 0;
+      } else if (bounded_[i]) {
         const double s = Sigmoid(y(i, t));
         const double range = upper_[i] - lower_[i];
         // Keep q strictly inside the limits even where the sigmoid rounds to 0 or 1.
@@ -546,7 +554,13 @@ ModelFit FitMlpTrajectory(const Observations2D& observations, const Rig& rig,
   fit.summary.iterations = options.iterations;
   fit.summary.initial_cost = initial;
   fit.summary.final_cost = final_cost;
+  // AdamW runs a fixed number of iterations and has no convergence test:
+  // "converged" here means the objective ended finite and no higher than it
+  // started.
   fit.summary.converged = std::isfinite(final_cost) && final_cost <= initial;
+  fit.summary.solves = 1;
+  fit.summary.solves_not_converged = fit.summary.converged ? 0 : 1;
+  fit.frame_converged.assign(observations.num_frames(), fit.summary.converged ? 1 : 0);
   fit.summary.message = StrCat("MLP trajectory: ", options.pretrain_iterations,
                                " pretraining iterations (loss ", pretrain_initial, " -> ",
                                pretrain_final, "), ", options.iterations,

@@ -216,8 +216,12 @@ class MlpTrajectoryProblem {
   Eigen::VectorXd decay_mask_;
   std::vector<int> keypoint_marker_;     // [J] marker index or -1
   std::vector<PointStatus> frame_status_;
-  // Output map: limited coordinates use lower/upper, others mean/spread.
+  // Output map: limited coordinates use lower/upper, others mean/spread;
+  // held ones (the init's unobserved coordinates) are their neutral value.
   std::vector<bool> bounded_;
+  std::vector<bool> held_;
+  Eigen::VectorXd neutral_;
+  std::vector<int> held_scales_;  // reset to 1 after every step
   Eigen::VectorXd lower_, upper_, mean_, spread_;
   // Pretraining target [Q x T] and the usable-frame mask.
   Eigen::MatrixXd target_;

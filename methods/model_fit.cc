@@ -75,6 +75,23 @@ Reconstruction ModelFitToReconstruction(const KinematicModel& model, const Keypo
     if (marker[j] >= 0)
       for (int k = 0; k < 3; ++k) r.marker_offsets_m[j * 3 + k] = fit.offsets(marker[j], k);
   r.summary = fit.summary;
+  if (!fit.frame_converged.empty()) {
+    if (static_cast<int>(fit.frame_converged.size()) != T)
+      HB_THROW("ModelFitToReconstruction: ", fit.frame_converged.size(),
+               " frame convergence flags for ", T, " frames");
+    r.frame_converged = fit.frame_converged;
+  }
+  const Observability& o = fit.observability;
+  if (!o.coordinates.empty()) {
+    if (static_cast<int>(o.coordinates.size()) != model.num_coordinates() ||
+        static_cast<int>(o.scales.size()) != model.num_scales())
+      HB_THROW("ModelFitToReconstruction: the observability is for ", o.coordinates.size(),
+               " coordinates and ", o.scales.size(), " scales");
+    r.joint_determinacy = o.coordinates;
+    r.joint_std = o.coordinate_std;
+    r.scale_determinacy = o.scales;
+    r.scale_std = o.scale_std;
+  }
   return r;
 }
 

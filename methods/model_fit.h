@@ -15,6 +15,7 @@
 #include "core/data.h"
 #include "core/keypoint_set.h"
 #include "core/kinematics.h"
+#include "methods/observability.h"
 
 namespace hb {
 
@@ -29,6 +30,12 @@ struct ModelFit {
   // little data and its coordinates were filled from neighbouring frames;
   // kFailed: no usable value (its row is NaN).
   std::vector<PointStatus> frame_status;
+  // [T] 1 = the solve that produced the frame met its convergence test (0
+  // for frames that were not fitted); empty = not recorded.
+  std::vector<uint8_t> frame_converged;
+  // Which coordinates and scale groups the data determine
+  // (methods/observability.h); empty vectors = not analysed.
+  Observability observability;
   SolverSummary summary;
 };
 
@@ -40,7 +47,8 @@ std::vector<int> MarkerIndexForKeypoints(const KinematicModel& model, const Keyp
 // kFailed; point_status = the frame's status for keypoints with a marker, and
 // kNoMarker (NaN point) for keypoints without one; joint angles (with the
 // model's coordinate names and kinds), scales, offsets (per keypoint: the
-// marker's offset, NaN for no_marker keypoints) and the summary copied.
+// marker's offset, NaN for no_marker keypoints), the summary, the frames'
+// convergence flags and the observability copied.
 // Throws hb::Error when the fit's sizes do not match the model.
 Reconstruction ModelFitToReconstruction(const KinematicModel& model, const KeypointSet& keypoints,
                                         const ModelFit& fit);

@@ -27,14 +27,15 @@ namespace hb {
 struct ReprojectionObjectiveOptions {
   double huber_px = 1;         // Huber threshold delta on the reprojection error norm, px (optax default, paper F.4)
   double offset_weight = 1e3;  // lambda_beta (paper F.4), per m^2
-  double min_confidence = 0;   // detections with confidence <= this are ignored
+  double min_confidence = 0;   // detections with confidence below this are ignored
 };
 
 struct ReprojectionObjectiveValue {
   double reprojection = 0;  // L_Pi
   double offsets = 0;       // L_beta, m^2
   double total = 0;         // L_Pi + offset_weight * L_beta
-  int64_t num_detections = 0;  // (t, c, j) terms with confidence > min_confidence and a model marker
+  int64_t num_detections =
+      0;  // (t, c, j) terms with confidence >= min_confidence and a model marker
 };
 
 // The Huber function g(e) of an error norm e >= 0 with threshold delta > 0:
@@ -44,22 +45,24 @@ inline double HuberPx(double e, double delta) {
 }
 
 // Whether detection (t, c, j) takes part in the objective: not missing (finite
-// pixel, confidence > 0) and confidence > options.min_confidence. (A keypoint
-// without a model marker never does; callers check that separately.)
+// pixel, confidence > 0) and confidence >= options.min_confidence -- the rule
+// of every method's min_confidence (docs/options.md). (A keypoint without a
+// model marker never does; callers check that separately.)
 inline bool UsesDetection(const Detection2D& d, const ReprojectionObjectiveOptions& options) {
-  return !d.IsMissing() && d.confidence > options.min_confidence;
+  return !d.IsMissing() && d.confidence >= options.min_confidence;
 }
 
-// L_Pi = 1/(T*J*C) sum_{t,c,j} w_tcj g(||Pi_c(x_tj) - p_tcj||), g(e) = e^2/2 for e <= delta, delta*(e - delta/2)
-// otherwise (px^2); J counts keypoints that have a model marker; x_tj = forward kinematics of fit row t.
-// L_beta = 1/(3M) sum of squared offset components (m^2). Frames with status kFailed are skipped.
+// L_Pi = 1/(T*J*C) sum_{t,c,j} w_tcj g(||Pi_c(x_tj) - p_tcj||), g(e) = e^2/2 for e <= delta,
+// delta*(e - delta/2) otherwise (px^2); J counts keypoints that have a model marker; x_tj = forward
+// kinematics of fit row t. L_beta = 1/(3M) sum of squared offset components (m^2). Frames with
+// status kFailed are skipped.
 //
 // Details:
 // - T is the number of frames of the observations (= rows of the fit), C the
 //   number of cameras, whatever the frame statuses; the normalisation is a
 //   constant of the data, so skipped frames lower the sum, not the divisor.
 // - Missing detections (NaN pixel or confidence 0) and those with confidence
-//   <= min_confidence are left out (UsesDetection).
+//   below min_confidence are left out (UsesDetection).
 // - A marker that is not in front of a camera (z <= 0 in the camera frame),
 //   or whose projection is not finite, contributes 0 for that camera's
 //   detection (it is still counted in num_detections). The B-spline solver

@@ -100,7 +100,9 @@ double RestartFraction(int k) {
 std::vector<Eigen::VectorXd> InitialGuesses(const KinematicModel& model,
                                             const Eigen::VectorXd& scales,
                                             const MarkerPoints& offsets,
-                                            const MarkerTargets& targets, int restarts) {
+                                            const MarkerTargets& targets, int restarts,
+                                            const std::vector<int>& held) {
+  const Eigen::VectorXd neutral = model.NeutralCoordinates();
   const std::vector<int> root = RootCoordinates(model);
   std::vector<Eigen::VectorXd> out;
   for (int k = 0; k <= restarts; ++k) {
@@ -112,6 +114,7 @@ std::vector<Eigen::VectorXd> InitialGuesses(const KinematicModel& model,
         if (co.limited && std::find(root.begin(), root.end(), c) == root.end())
           q[c] = co.lower + f * (co.upper - co.lower);
       }
+      for (int c : held) q[c] = neutral[c];
     }
     q = ClampToLimits(model, q);
     AlignRoot(model, scales, offsets, targets, &q);
@@ -121,15 +124,17 @@ std::vector<Eigen::VectorXd> InitialGuesses(const KinematicModel& model,
 }
 
 // IK from several guesses; the lowest final cost wins (ties: the first).
-// Adds every solve's iterations to *iterations.
+// Adds every solve's iterations to *iterations. `held` as SolveIk.
 SolveOutcome SolveFromGuesses(const KinematicModel& model, const Eigen::VectorXd& scales,
                               const MarkerPoints& offsets, const MarkerTargets& targets,
-                              const SolveLimits& limits, const std::vector<Eigen::VectorXd>& guesses,
-                              Eigen::VectorXd* best, int* iterations) {
+                              const SolveLimits& limits,
+                              const std::vector<Eigen::VectorXd>& guesses,
+                              const std::vector<int>& held, Eigen::VectorXd* best,
+                              int* iterations) {
   SolveOutcome best_outcome;
   for (const Eigen::VectorXd& guess : guesses) {
     Eigen::VectorXd q = guess;
-    const SolveOutcome o = SolveIk(model, scales, offsets, targets, limits, &q);
+    const SolveOutcome o = SolveIk(model, scales, offsets, targets, limits, &q, held);
     *iterations += o.iterations;
     if (o.usable && (!best_outcome.usable || o.final_cost < best_outcome.final_cost)) {
       best_outcome = o;
@@ -204,11 +209,22 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
     measured[t] = direct >= options.min_markers;
   }
 
+  // Which coordinates and scale groups the markers with data determine; the
+  // others are held at their neutral values (methods/observability.h).
+  std::vector<bool> observed(M, false);
+  for (size_t i = 0; i < usable.size(); ++i)
+    if (usable[i]) observed[i % M] = true;
+  ObservabilityOptions observability;
+  observability.offset_sigma_m = options.offset_sigma_m;
+  const Observability gauge = UnobservedParameters(model, observed, observability);
+  const std::vector<int> held = gauge.UnobservedCoordinates();
+
   ModelFit fit;
   fit.coordinates = CoordinateTrajectory::Constant(T, Q, std::numeric_limits<double>::quiet_NaN());
   fit.scales = model.UnitScales();
   fit.offsets = model.ZeroOffsets();
   fit.frame_status.assign(T, PointStatus::kFailed);
+  fit.frame_converged.assign(T, 0);
   int iterations = 0;
   bool converged = true;
 
@@ -228,8 +244,8 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
     Eigen::VectorXd q;
     SolveFromGuesses(model, fit.scales, fit.offsets, targets[t], ik_limits,
                      InitialGuesses(model, fit.scales, fit.offsets, targets[t],
-                                    options.first_frame_restarts),
-                     &q, &iterations);
+                                    options.first_frame_restarts, held),
+                     held, &q, &iterations);
     if (q.size() == 0) q = model.NeutralCoordinates();
     static_targets.push_back(targets[t]);
     static_poses.push_back(q);
@@ -241,6 +257,8 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   scaling.max_scale = options.max_scale;
   scaling.limits = ik_limits;
   scaling.limits.max_iterations = options.scaling_max_iterations;
+  scaling.held_coordinates = held;
+  scaling.held_scales = gauge.UnobservedScales();
   const SolveOutcome scaled =
       FitScaling(model, static_targets, scaling, &fit.scales, &fit.offsets, &static_poses);
   iterations += scaled.iterations;
@@ -255,7 +273,7 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   // 4. Per-frame IK, outward from the first static frame, warm-started from
   // the last fitted frame; after a skipped stretch the restarts are tried too.
   double initial_cost = 0, final_cost = 0;
-  int not_converged = 0;
+  int not_converged = 0, ik_solves = 0;
   auto sweep = [&](int from, int to, int step, Eigen::VectorXd warm) {
     bool previous_fitted = true;
     for (int t = from; t != to; t += step) {
@@ -266,12 +284,12 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
       std::vector<Eigen::VectorXd> guesses{warm};
       if (!previous_fitted) {
         const std::vector<Eigen::VectorXd> more = InitialGuesses(
-            model, fit.scales, fit.offsets, targets[t], options.first_frame_restarts);
+            model, fit.scales, fit.offsets, targets[t], options.first_frame_restarts, held);
         guesses.insert(guesses.end(), more.begin(), more.end());
       }
       Eigen::VectorXd q;
-      const SolveOutcome o = SolveFromGuesses(model, fit.scales, fit.offsets, targets[t],
-                                              ik_limits, guesses, &q, &iterations);
+      const SolveOutcome o = SolveFromGuesses(model, fit.scales, fit.offsets, targets[t], ik_limits,
+                                              guesses, held, &q, &iterations);
       if (!o.usable) {
         previous_fitted = false;
         continue;
@@ -283,6 +301,8 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
       initial_cost += o.initial_cost;
       final_cost += o.final_cost;
       not_converged += !o.converged;
+      ++ik_solves;
+      fit.frame_converged[t] = o.converged ? 1 : 0;
       warm = q;
       previous_fitted = true;
     }
@@ -327,14 +347,33 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   fit.summary.initial_cost = initial_cost;
   fit.summary.final_cost = final_cost;
   fit.summary.converged = converged;
+  fit.summary.solves = ik_solves + 1;
+  fit.summary.solves_not_converged = not_converged + (scaled.converged ? 0 : 1);
+  // The strength of the fit at the marker noise it actually has: the RMS
+  // residual per component of the fitted frames' targets (floor 0.1 mm).
+  double sum_sq = 0;
+  int64_t residuals = 0;
+  for (int t = 0; t < T; ++t) {
+    if (fit.frame_status[t] != PointStatus::kValid) continue;
+    const MarkerPoints x =
+        model.Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
+    for (int m = 0; m < M; ++m)
+      if (targets[t].weights[m] > 0) {
+        sum_sq += (x.row(m) - targets[t].points.row(m)).squaredNorm();
+        residuals += 3;
+      }
+  }
+  if (residuals > 0) observability.marker_sigma_m = std::max(1e-4, std::sqrt(sum_sq / residuals));
+  fit.observability = AnalyzeObservability(model, gauge, fit.coordinates, fit.frame_status,
+                                           fit.scales, fit.offsets, usable, observability);
   fit.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fit.summary.message = StrCat(
       "frames: valid ", valid, ", interpolated ", interpolated, ", failed ", failed, " of ", T,
       "; ", filled, " marker points filled over gaps; scaled on ", statics.size(),
       " static frames (", scaled.converged ? "converged" : "not converged", ", cost ",
-      scaled.initial_cost, " -> ", scaled.final_cost, "); ", not_converged,
-      " IK frames hit the iteration limit");
+      scaled.initial_cost, " -> ", scaled.final_cost, "); ", not_converged, " of ", ik_solves,
+      " IK frames did not converge (iteration limit ", options.ik_max_iterations, ")");
   return fit;
 }
 

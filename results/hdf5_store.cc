@@ -231,6 +231,47 @@ T ReadNumber(hid_t obj, const std::string& name, const std::string& fname) {
   return value;
 }
 
+// Determinacy per coordinate or scale group as a string attribute
+// (DeterminacyName); written only when analysed, an absent attribute reads
+// as an empty vector (not analysed: files from before it was stored).
+void WriteDeterminacy(hid_t obj, const std::string& name, const std::vector<Determinacy>& values,
+                      size_t num_names, const std::string& where, const std::string& fname) {
+  if (values.empty()) {
+    if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+    return;
+  }
+  if (values.size() != num_names)
+    HB_THROW(fname, ": ", where, ": ", values.size(), " ", name, " entries for ", num_names,
+             " names (expected one per name, or none)");
+  std::vector<std::string> names;
+  for (Determinacy d : values) names.push_back(DeterminacyName(d));
+  WriteStrings(obj, name, names, fname);
+}
+
+std::vector<Determinacy> ReadDeterminacy(hid_t obj, const std::string& name, size_t num_names,
+                                         const std::string& where, const std::string& fname) {
+  if (H5Aexists(obj, name.c_str()) <= 0) return {};
+  std::vector<Determinacy> out;
+  for (const std::string& n : ReadStrings(obj, name, fname)) {
+    const std::optional<Determinacy> d = DeterminacyFromName(n);
+    if (!d)
+      HB_THROW(fname, ": ", where, ": attribute ", name, " holds '", n,
+               "'; allowed: determined, weak, unobserved");
+    out.push_back(*d);
+  }
+  if (out.size() != num_names)
+    HB_THROW(fname, ": ", where, ": attribute ", name, " has ", out.size(), " entries for ",
+             num_names, " names");
+  return out;
+}
+
+// An optional int64 attribute (absent in files from before it was written).
+int64_t ReadOptionalInt(hid_t obj, const std::string& name, int64_t absent,
+                        const std::string& fname) {
+  if (H5Aexists(obj, name.c_str()) <= 0) return absent;
+  return ReadNumber<int64_t>(obj, name, fname);
+}
+
 // ---- datasets ---------------------------------------------------------------
 
 template <typename T>
@@ -658,6 +699,27 @@ void ResultFile::WriteReconstruction(const std::string& trial_id, const std::str
                r.point_confidence.data(), "0..1", path_);
   WriteStrings(g.get(), "joint_names", r.joint_names, path_);
   WriteCoordinateKinds(g.get(), "joint_kinds", r.joint_kinds, r.joint_names.size(), p, path_);
+  WriteDeterminacy(g.get(), "joint_determinacy", r.joint_determinacy, r.joint_names.size(), p,
+                   path_);
+  WriteDeterminacy(g.get(), "scale_determinacy", r.scale_determinacy, r.scale_group_names.size(), p,
+                   path_);
+  if (!r.joint_std.empty()) {
+    if (r.joint_std.size() != r.joint_names.size() ||
+        r.scale_std.size() != r.scale_group_names.size())
+      HB_THROW(path_, ": ", p, ": ", r.joint_std.size(), " joint and ", r.scale_std.size(),
+               " scale standard deviations for ", r.joint_names.size(), " coordinates and ",
+               r.scale_group_names.size(), " scale groups");
+    WriteDataset(g.get(), "joint_std", {r.joint_std.size()}, r.joint_std.data(),
+                 "rad (m for translations); NaN = unobserved", path_);
+    WriteDataset(g.get(), "scale_std", {r.scale_std.size()}, r.scale_std.data(), "1", path_);
+  }
+  if (!r.frame_converged.empty()) {
+    if (r.frame_converged.size() != T)
+      HB_THROW(path_, ": ", p, ": ", r.frame_converged.size(), " frame convergence flags for ", T,
+               " frames");
+    WriteDataset(g.get(), "frame_converged", {T}, r.frame_converged.data(),
+                 "1 = the frame's solve met its convergence test", path_);
+  }
   const hsize_t Q = r.joint_names.size();
   WriteDataset(g.get(), "joint_angles", {Q ? T : 0, Q}, r.joint_angles.data(),
                "rad (m for translations)", path_);
@@ -670,6 +732,8 @@ void ResultFile::WriteReconstruction(const std::string& trial_id, const std::str
   WriteNumber<double>(s.get(), "initial_cost", r.summary.initial_cost, path_);
   WriteNumber<double>(s.get(), "final_cost", r.summary.final_cost, path_);
   WriteNumber<int64_t>(s.get(), "converged", r.summary.converged ? 1 : 0, path_);
+  WriteNumber<int64_t>(s.get(), "solves", r.summary.solves, path_);
+  WriteNumber<int64_t>(s.get(), "solves_not_converged", r.summary.solves_not_converged, path_);
   WriteString(s.get(), "message", r.summary.message, path_);
   // Wall time is the one value that differs between identical runs; it lives
   // in its own attribute so that determinism checks can skip it.
@@ -696,15 +760,37 @@ Reconstruction ResultFile::ReadReconstruction(const std::string& trial_id,
   r.point_confidence = ReadDataset<double>(g.get(), "point_confidence", nullptr, path_);
   r.joint_names = ReadStrings(g.get(), "joint_names", path_);
   r.joint_kinds = ReadCoordinateKinds(g.get(), "joint_kinds", r.joint_names.size(), p, path_);
+  r.joint_determinacy =
+      ReadDeterminacy(g.get(), "joint_determinacy", r.joint_names.size(), p, path_);
   r.joint_angles = ReadDataset<double>(g.get(), "joint_angles", nullptr, path_);
   r.scale_group_names = ReadStrings(g.get(), "scale_group_names", path_);
   r.scales = ReadDataset<double>(g.get(), "scales", nullptr, path_);
   r.marker_offsets_m = ReadDataset<double>(g.get(), "marker_offsets", nullptr, path_);
+  r.scale_determinacy =
+      ReadDeterminacy(g.get(), "scale_determinacy", r.scale_group_names.size(), p, path_);
+  if (H5Lexists(g.get(), "joint_std", H5P_DEFAULT) > 0) {
+    r.joint_std = ReadDataset<double>(g.get(), "joint_std", nullptr, path_);
+    r.scale_std = ReadDataset<double>(g.get(), "scale_std", nullptr, path_);
+    if (r.joint_std.size() != r.joint_names.size() ||
+        r.scale_std.size() != r.scale_group_names.size())
+      HB_THROW(path_, ": ", p, ": joint_std/scale_std have ", r.joint_std.size(), "/",
+               r.scale_std.size(), " values for ", r.joint_names.size(), "/",
+               r.scale_group_names.size(), " names");
+  }
+  if (H5Lexists(g.get(), "frame_converged", H5P_DEFAULT) > 0) {
+    r.frame_converged = ReadDataset<uint8_t>(g.get(), "frame_converged", nullptr, path_);
+    if (r.frame_converged.size() != static_cast<size_t>(r.keypoints_in_world.num_frames()))
+      HB_THROW(path_, ": ", p, "/frame_converged has ", r.frame_converged.size(), " values for ",
+               r.keypoints_in_world.num_frames(), " frames");
+  }
   Handle s = OpenGroup(file_, p + "/solver", path_);
   r.summary.iterations = static_cast<int>(ReadNumber<int64_t>(s.get(), "iterations", path_));
   r.summary.initial_cost = ReadNumber<double>(s.get(), "initial_cost", path_);
   r.summary.final_cost = ReadNumber<double>(s.get(), "final_cost", path_);
   r.summary.converged = ReadNumber<int64_t>(s.get(), "converged", path_) != 0;
+  r.summary.solves = static_cast<int>(ReadOptionalInt(s.get(), "solves", 0, path_));
+  r.summary.solves_not_converged =
+      static_cast<int>(ReadOptionalInt(s.get(), "solves_not_converged", 0, path_));
   r.summary.message = ReadString(s.get(), "message", path_);
   r.summary.seconds = ReadNumber<double>(s.get(), "wall_seconds", path_);
   return r;
@@ -729,6 +815,8 @@ void ResultFile::WriteTaskRecord(const TaskRecord& r) {
   WriteString(g.get(), "sweep_label", r.sweep_label, path_);
   WriteString(g.get(), "status", r.status, path_);
   WriteString(g.get(), "error", r.error, path_);
+  WriteNumber<int64_t>(g.get(), "solves", r.solves, path_);
+  WriteNumber<int64_t>(g.get(), "solves_not_converged", r.solves_not_converged, path_);
   WriteString(g.get(), "config", r.config_yaml, path_);
   std::vector<std::string> names;
   std::vector<double> values;
@@ -772,6 +860,9 @@ TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   r.gc_curve_thresholds_px = ReadDataset<double>(g.get(), "gc_curve_thresholds", nullptr, path_);
   r.gc_curve = ReadDataset<double>(g.get(), "gc_curve", nullptr, path_);
   r.wall_seconds = ReadNumber<double>(g.get(), "wall_seconds", path_);
+  r.solves = static_cast<int>(ReadOptionalInt(g.get(), "solves", 0, path_));
+  r.solves_not_converged =
+      static_cast<int>(ReadOptionalInt(g.get(), "solves_not_converged", 0, path_));
   return r;
 }
 

@@ -59,6 +59,12 @@ struct TaskRecord {
   std::string sweep_label;   // "detectors.0.epe_px=2" or ""
   std::string status;        // "ok" or "failed"
   std::string error;         // the failure's message ("" when ok)
+  // The method's iterative solves and how many stopped without meeting their
+  // convergence test (SolverSummary; 0 / 0 for methods without solves or
+  // for failed tasks). A task converged when solves_not_converged == 0.
+  int solves = 0;
+  int solves_not_converged = 0;
+  bool converged() const { return solves_not_converged == 0; }
   std::string config_yaml;   // the task's effective config
   // Scalar metrics by name ("gc10", "pixel_mpjpe_mm", "true_mpjpe_hand_mm",
   // ...); units are in the names. A metric that could not be computed is

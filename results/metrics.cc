@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <set>
 
 #include "core/error.h"
 #include "core/median.h"
@@ -136,6 +137,8 @@ const char* PointReasonName(PointReason reason) {
       return "no_ground_truth";
     case PointReason::kDegenerate:
       return "degenerate";
+    case PointReason::kUnobserved:
+      return "unobserved";
   }
   return "unknown";
 }
@@ -623,6 +626,13 @@ CoordinateSelection SelectJointAngles(const Reconstruction& reconstruction,
   std::map<std::string, CoordinateKind> est_kind;
   for (size_t q = 0; q < reconstruction.joint_kinds.size(); ++q)
     est_kind[reconstruction.joint_names[q]] = reconstruction.joint_kinds[q];
+  // Coordinates the method marks unobserved (held at neutral, not a result).
+  std::set<std::string> unobserved;
+  if (reconstruction.joint_determinacy.size() == reconstruction.joint_names.size())
+    for (size_t q = 0; q < reconstruction.joint_names.size(); ++q)
+      if (reconstruction.joint_determinacy[q] == Determinacy::kUnobserved)
+        unobserved.insert(reconstruction.joint_names[q]);
+  std::vector<std::string> excluded_unobserved;
 
   CoordinateSelection out;
   int from_truth = 0, from_estimate = 0, by_suffix = 0;
@@ -649,6 +659,10 @@ CoordinateSelection SelectJointAngles(const Reconstruction& reconstruction,
       joint_angle = !HasPoseSuffix(gt_names[q]);
       if (!joint_angle) excluded_by_suffix.push_back(gt_names[q]);
     }
+    if (joint_angle && unobserved.count(gt_names[q])) {
+      joint_angle = false;
+      excluded_unobserved.push_back(gt_names[q]);
+    }
     if (joint_angle) {
       out.selected.push_back(q);
     } else {
@@ -672,6 +686,9 @@ CoordinateSelection SelectJointAngles(const Reconstruction& reconstruction,
   if (!excluded_by_suffix.empty())
     reasons.push_back(StrCat("named *_tx/_ty/_tz/_rx/_ry/_rz (free or ball joint pose) ",
                              excluded_by_suffix.size(), " (", Join(excluded_by_suffix, ", "), ")"));
+  if (!excluded_unobserved.empty())
+    reasons.push_back(StrCat("unobserved by the method's keypoints ", excluded_unobserved.size(),
+                             " (", Join(excluded_unobserved, ", "), ")"));
   out.note =
       StrCat("joint angles: ", out.selected.size(), " of ", gt_names.size(), " coordinates, ",
              sources.empty() ? std::string("none") : Join(sources, ", "), "; excluded ",
@@ -811,8 +828,14 @@ ScaleErrorResult ScaleError(const Reconstruction& reconstruction,
     const auto it = std::find(est_names.begin(), est_names.end(), result.names[i]);
     const double estimate =
         it == est_names.end() ? kNaN : reconstruction.scales[it - est_names.begin()];
+    const bool unobserved =
+        it != est_names.end() && reconstruction.scale_determinacy.size() == est_names.size() &&
+        reconstruction.scale_determinacy[it - est_names.begin()] == Determinacy::kUnobserved;
     if (!(std::isfinite(truth) && truth > 0)) {
       result.counts.AddExcluded(PointReason::kNoGroundTruth);
+      result.error_percent.push_back(kNaN);
+    } else if (unobserved) {
+      result.counts.AddExcluded(PointReason::kUnobserved);
       result.error_percent.push_back(kNaN);
     } else if (!std::isfinite(estimate)) {
       result.counts.AddExcluded(PointReason::kMissingReconstruction);
@@ -907,12 +930,14 @@ const OptionFields<MetricsOptions>& MetricsOptions::Fields() {
                 "pixel MPJPE angle: paper (fov / resolution) or focal_length (atan(error / f))",
                 Rule::OneOf({"paper", "focal_length"}))
            .Add("keypoint_subset", &O::keypoint_subset, "",
-                "keypoints evaluated: hand (the paper's 21) or all",
-                Rule::OneOf({"hand", "all"}))
+                "keypoints evaluated: hand (the paper's 21) or all", Rule::OneOf({"hand", "all"}))
            .Add("keypoint_names", &O::keypoint_names, "",
                 "explicit keypoints (overrides keypoint_subset when non-empty)")
            .Add("held_out_camera", &O::held_out_camera, "",
-                "also fit without each camera and report GC on it");
+                "also fit without each camera and report GC on it")
+           .Add("require_convergence", &O::require_convergence, "",
+                "a task whose method had a solve that did not converge is failed (false: ok, "
+                "counted as not converged in status and reports)");
   return *f;
 }
 

@@ -50,8 +50,10 @@ enum class PointReason : uint8_t {
   kNoGroundTruth = 5,          // ground truth NaN or absent for this point/joint/scale
   kDegenerate = 6,             // too few points to align a frame (Procrustes needs 3
                                // non-collinear ones)
+  kUnobserved = 7,             // a coordinate or scale group the method marks unobserved
+                               // (its keypoints do not determine it; methods/observability.h)
 };
-constexpr int kNumPointReasons = 7;
+constexpr int kNumPointReasons = 8;
 // "missing_detection", "low_confidence", ... (snake_case, for HDF5 and tables).
 const char* PointReasonName(PointReason reason);
 
@@ -370,6 +372,10 @@ struct MetricsOptions {
   // Whether the runner also fits each trial once per held-out camera and
   // reports HeldOutCameraConsistency (C extra fits per task).
   bool held_out_camera = false;
+  // Whether a task whose method reports a solve that stopped without meeting
+  // its convergence test (SolverSummary::solves_not_converged > 0) is a
+  // failure; false: it is ok and counted as not converged.
+  bool require_convergence = false;
 
   GeometricConsistencyOptions Gc() const;
   PixelMpjpeOptions PixelMpjpe() const;

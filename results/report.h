@@ -92,6 +92,11 @@ struct PairCell {
   std::string other;
   std::vector<std::string> failed_baseline;  // trial ids of the baseline's failed tasks
   std::vector<std::string> failed_other;
+  // Trial ids of ok tasks whose method had a solve that stopped without
+  // meeting its convergence test (TaskRecord::converged() false); they are in
+  // the statistics.
+  std::vector<std::string> not_converged_baseline;
+  std::vector<std::string> not_converged_other;
   int n_trials = 0;  // trials where both tasks are ok (the pairing before metric availability)
   std::vector<MetricCell> metrics;  // in Table2::metrics order
 };

@@ -78,6 +78,30 @@ TEST(Experiment, TaskIdsDependOnEffectiveConfigOnly) {
   EXPECT_NE(a.tasks[0].id, c.tasks[0].id);
 }
 
+// The trial-data and detections configs are built from the structured
+// config (not cut out of the YAML text): prefixes of the effective config,
+// shared by the tasks that differ only in method (detections) or in detector
+// and method (trial data).
+TEST(Experiment, TrialDataAndDetectionConfigsAreFieldsOfTheTask) {
+  const auto e = ExpandTasks(Parse(""), MakeBuiltinPlugins());
+  for (const TaskSpec& t : e.tasks) {
+    ASSERT_FALSE(t.trial_data_config.empty());
+    EXPECT_EQ(t.effective_config.compare(0, t.trial_data_config.size(), t.trial_data_config), 0);
+    EXPECT_EQ(t.effective_config.compare(0, t.detections_config.size(), t.detections_config), 0);
+    EXPECT_LT(t.trial_data_config.size(), t.detections_config.size());
+    EXPECT_THAT(t.trial_data_config, ::testing::Not(HasSubstr("detector:")));
+    EXPECT_THAT(t.detections_config, HasSubstr("detector:"));
+    EXPECT_THAT(t.detections_config, ::testing::Not(HasSubstr("method:")));
+  }
+  // Tasks 0 and 1: same trial and detector, methods dlt and robust.
+  EXPECT_EQ(e.tasks[0].detections_config, e.tasks[1].detections_config);
+  // Tasks 0 and 2: same trial, detectors good and bad.
+  EXPECT_EQ(e.tasks[0].trial_data_config, e.tasks[2].trial_data_config);
+  EXPECT_NE(e.tasks[0].detections_config, e.tasks[2].detections_config);
+  // Another trial is other data.
+  EXPECT_NE(e.tasks[0].trial_data_config, e.tasks[4].trial_data_config);
+}
+
 TEST(Experiment, TaskIdsDoNotDependOnTheWorkingDirectory) {
   const auto here = ExpandTasks(Parse(""), MakeBuiltinPlugins());
   const std::filesystem::path old = std::filesystem::current_path();

@@ -17,6 +17,7 @@ namespace hb {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 // A small but real experiment: 2 subjects, 1 s of letter A on a 4-camera
@@ -117,6 +118,51 @@ TEST(Runner, ModelBasedMethodsGetJointAngleAndScaleMetrics) {
       EXPECT_FALSE(m.count("scale_error_pct"));
     }
   }
+}
+
+// A fit that stops at its iteration limit is "not converged": ok with a
+// note and counts by default (status lists it), a failure under
+// metrics.require_convergence.
+TEST(Runner, NonConvergenceIsAStatus) {
+  const std::string text =
+      "name: runner_convergence_test\n"
+      "seed: 3\n"
+      "data: {subjects: 1, tasks: [A], duration_s: 1, rig: flir8}\n"
+      "detectors:\n"
+      "  - {name: good, plugin: synthetic_error, preset: rtm_hand5}\n"
+      "methods:\n"
+      "  - {name: two_stage, plugin: two_stage, ik_max_iterations: 1}\n";
+  testing::TempDir dir;
+  const ExperimentSpec spec = Spec(text);
+  const RunSummary s = RunSpec(spec, dir.File("out"), 1);
+  ASSERT_EQ(s.failed, 0);
+  const ResultFile f = ResultFile::Open(s.combined_path);
+  const TaskRecord r = f.ReadTaskRecord(f.TaskIds()[0]);
+  EXPECT_EQ(r.status, "ok");
+  EXPECT_GT(r.solves_not_converged, 0);
+  EXPECT_EQ(r.solves, 31);  // 30 IK frames + the scaling
+  EXPECT_FALSE(r.converged());
+  bool noted = false;
+  for (const std::string& n : r.notes) noted = noted || n.rfind("not converged: ", 0) == 0;
+  EXPECT_TRUE(noted);
+  const Reconstruction rec = f.ReadReconstruction(r.trial_id, r.detector, r.method);
+  EXPECT_EQ(rec.summary.solves_not_converged, r.solves_not_converged);
+  ASSERT_EQ(rec.frame_converged.size(), 30u);
+  const RunStatus st = InspectRun(spec, MakeBuiltinPlugins(), dir.File("out"));
+  ASSERT_EQ(st.not_converged.size(), 1u);
+  EXPECT_THAT(st.not_converged[0], HasSubstr("solves did not converge"));
+  std::ostringstream printed;
+  PrintRunStatus(st, printed);
+  EXPECT_THAT(printed.str(), HasSubstr("1 done (1 not converged)"));
+
+  testing::TempDir strict_dir;
+  const ExperimentSpec strict = Spec(text + "metrics: {require_convergence: true}\n");
+  const RunSummary t = RunSpec(strict, strict_dir.File("out"), 1);
+  EXPECT_EQ(t.failed, 1);
+  const ResultFile g = ResultFile::Open(t.combined_path);
+  const TaskRecord failed = g.ReadTaskRecord(g.TaskIds()[0]);
+  EXPECT_EQ(failed.status, "failed");
+  EXPECT_THAT(failed.error, AllOf(HasSubstr("did not converge"), HasSubstr("require_convergence")));
 }
 
 TEST(Runner, SameSeedSameNumbersForAnyNumberOfJobs) {

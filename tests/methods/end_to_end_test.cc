@@ -9,16 +9,18 @@
 #include <cstring>
 #include <random>
 
+#include "core/config.h"
 #include "core/error.h"
 #include "core/marker_map.h"
 #include "methods/reprojection_objective.h"
+#include "tests/methods/arm_model.h"
 #include "tests/methods/ring_scene.h"
 #include "tests/testing.h"
-#include "tests/methods/arm_model.h"
 
 namespace hb {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 const KinematicModel& Model() { return testing::ShippedArmModel(); }
@@ -433,8 +435,10 @@ TEST(EndToEndOptions, FieldsAndRules) {
   options.trajectory = "spline";
   EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("trajectory"));
   options = {};
-  options.min_confidence = 1;
+  options.min_confidence = 1.5;
   EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("min_confidence"));
+  options.min_confidence = 1;  // keeps only detections of confidence 1 (>= rule)
+  options.Check();
   options = {};
   options.huber_px = 2.5;
   options.offset_weight = 10;
@@ -444,6 +448,7 @@ TEST(EndToEndOptions, FieldsAndRules) {
   options = {};
   EXPECT_EQ(options.Mlp().iterations, MlpTrajectoryOptions().iterations);
   options.mlp_preset = "paper";
+  options.ApplyMlpPreset();
   EXPECT_EQ(options.Mlp().hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
   EXPECT_EQ(options.Mlp().iterations, MlpTrajectoryOptions::PaperPreset().iterations);
   options.mlp_iterations = 7;
@@ -451,6 +456,45 @@ TEST(EndToEndOptions, FieldsAndRules) {
   EXPECT_EQ(options.Mlp().hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
   options.mlp_hidden_widths = {0};
   EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("mlp_hidden_widths"));
+}
+
+// The preset applies first and every explicit key wins, also one equal to
+// the default (which the old default-comparison rule overrode), and the
+// effective options are what runs.
+TEST(EndToEndOptions, FromConfigExplicitKeysBeatThePreset) {
+  const MlpTrajectoryOptions defaults, paper = MlpTrajectoryOptions::PaperPreset();
+  ASSERT_NE(defaults.iterations, paper.iterations);
+  ConfigNode node = ConfigNode::Map();
+  node.Set("mlp_preset", ConfigNode::Scalar("paper"));
+  node.Set("mlp_iterations", ConfigNode::Scalar(std::to_string(defaults.iterations)));
+  const EndToEndOptions o = EndToEndOptions::FromConfig(node);
+  EXPECT_EQ(o.Mlp().iterations, defaults.iterations);
+  EXPECT_EQ(o.Mlp().hidden_widths, paper.hidden_widths);
+  EXPECT_EQ(o.mlp_iterations, defaults.iterations);
+  node.Set("mlp_preset", ConfigNode::Scalar("huge"));
+  EXPECT_THAT(ErrorOf([&] { EndToEndOptions::FromConfig(node); }),
+              AllOf(HasSubstr("mlp_preset"), HasSubstr("huge"), HasSubstr("paper")));
+}
+
+// Every B-spline option a YAML key can set reaches the fit.
+TEST(EndToEndOptions, EveryBSplineOptionIsReachable) {
+  ConfigNode node = ConfigNode::Map();
+  node.Set("parameter_tolerance", ConfigNode::Scalar("1e-5"));
+  node.Set("gradient_tolerance", ConfigNode::Scalar("1e-7"));
+  node.Set("compress_residuals", ConfigNode::Scalar("false"));
+  node.Set("init_smoothing", ConfigNode::Scalar("0.001"));
+  const BSplineTrajectoryOptions b = EndToEndOptions::FromConfig(node).BSpline();
+  EXPECT_EQ(b.parameter_tolerance, 1e-5);
+  EXPECT_EQ(b.gradient_tolerance, 1e-7);
+  EXPECT_FALSE(b.compress_residuals);
+  EXPECT_EQ(b.init_smoothing, 0.001);
+  // And every BSplineTrajectoryOptions field has an EndToEndOptions key.
+  for (const FieldInfo& f : BSplineTrajectoryOptions::Fields().Describe()) {
+    bool found = false;
+    for (const FieldInfo& e : EndToEndOptions::Fields().Describe())
+      found = found || e.name == f.name;
+    EXPECT_TRUE(found) << f.name;
+  }
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -17,9 +18,9 @@
 #include "core/error.h"
 #include "core/kinematics.h"
 #include "core/marker_map.h"
+#include "tests/methods/arm_model.h"
 #include "tests/methods/ring_scene.h"
 #include "tests/testing.h"
-#include "tests/methods/arm_model.h"
 
 namespace hb {
 namespace {
@@ -195,6 +196,93 @@ TEST(TwoStage, NoiseFreeRecoversMarkersScalesAndAngles) {
   EXPECT_LE(fit.summary.final_cost, fit.summary.initial_cost);
   EXPECT_GT(fit.summary.seconds, 0);
   EXPECT_THAT(fit.summary.message, HasSubstr("valid 60"));
+}
+
+// With hand-only keypoints (the seven arm and thorax keypoints never
+// detected) the arm between thorax and hand is unobserved: its coordinates
+// stay exactly at neutral and its scales at 1, they are marked unobserved,
+// and the hand (carried by the free root) is still fitted.
+TEST(TwoStage, HandOnlyKeypointsHoldTheArmAtNeutral) {
+  ArmTrial trial = MakeArmTrial(40, 0, 5, 0.001);
+  const KeypointSet& k = trial.observations.keypoints();
+  const std::vector<std::string> arm = {"sternum",       "clavicle",     "shoulder",
+                                        "elbow_lateral", "elbow_medial", "wrist_radial",
+                                        "wrist_ulnar"};
+  for (int t = 0; t < trial.observations.num_frames(); ++t)
+    for (int c = 0; c < trial.observations.num_cameras(); ++c)
+      for (const std::string& name : arm) trial.observations.SetMissing(t, c, k.IndexOf(name));
+  const KinematicModel& model = ArmModel();
+  const ModelFit fit = FitTwoStage(trial.observations, trial.rig, model, TwoStageOptions());
+  const std::vector<std::string> held_names = {"shoulder_elevation_plane",
+                                               "shoulder_elevation",
+                                               "shoulder_rotation",
+                                               "elbow_flexion",
+                                               "pronation",
+                                               "wrist_deviation"};
+  std::vector<std::string> unobserved;
+  for (int c : fit.observability.UnobservedCoordinates())
+    unobserved.push_back(model.coordinates()[c].name);
+  EXPECT_EQ(unobserved, held_names);
+  const Eigen::VectorXd neutral = model.NeutralCoordinates();
+  for (int t = 0; t < fit.coordinates.rows(); ++t) {
+    ASSERT_EQ(fit.frame_status[t], PointStatus::kValid) << t;
+    for (int c : fit.observability.UnobservedCoordinates())
+      EXPECT_EQ(fit.coordinates(t, c), neutral[c]);
+  }
+  for (int g : fit.observability.UnobservedScales()) EXPECT_EQ(fit.scales[g], 1.0);
+  EXPECT_EQ(fit.observability.UnobservedScales(),
+            (std::vector<int>{0, 1, 2}));  // humerus ulna radius
+  // The hand markers are fitted as well as with the whole arm (the root
+  // carries the hand).
+  double worst = 0;
+  for (int t = 0; t < fit.coordinates.rows(); ++t) {
+    const MarkerPoints x =
+        model.Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
+    for (int m = 0; m < model.num_markers(); ++m)
+      if (std::find(arm.begin(), arm.end(), model.markers()[m].keypoint) == arm.end())
+        worst = std::max(worst, (x.row(m) - trial.markers[t].row(m)).norm());
+  }
+  EXPECT_LT(worst, 1e-3);
+  // The reconstruction carries the determinacy, and DeterminacySummary names them.
+  const Reconstruction r = ModelFitToReconstruction(model, k, fit);
+  ASSERT_EQ(r.joint_determinacy.size(), static_cast<size_t>(model.num_coordinates()));
+  EXPECT_EQ(r.joint_determinacy[model.CoordinateIndex("elbow_flexion")], Determinacy::kUnobserved);
+  EXPECT_TRUE(std::isnan(r.joint_std[model.CoordinateIndex("elbow_flexion")]));
+  EXPECT_TRUE(std::isfinite(r.joint_std[model.CoordinateIndex("index_pip_flexion")]));
+  EXPECT_THAT(DeterminacySummary(r),
+              AllOf(HasSubstr("unobserved (held at neutral): shoulder_elevation_plane"),
+                    HasSubstr("scale humerus")));
+}
+
+// Every fitted frame records whether its IK converged; the summary counts the
+// solves (one IK per fitted frame plus the scaling) and the ones that did not.
+TEST(TwoStage, RecordsConvergencePerFrame) {
+  const ArmTrial trial = MakeArmTrial(30, 0.5, 3);
+  TwoStageOptions options;
+  options.ik_max_iterations = 1;  // too few for any frame to converge
+  const ModelFit fit = FitTwoStage(trial.observations, trial.rig, ArmModel(), options);
+  ASSERT_EQ(fit.frame_converged.size(), 30u);
+  int fitted = 0;
+  for (PointStatus s : fit.frame_status) fitted += s == PointStatus::kValid;
+  EXPECT_EQ(fit.summary.solves, fitted + 1);
+  // One iteration converges only where the warm start is already the
+  // optimum (the first static frame, started from its scaling pose).
+  EXPECT_GT(fit.summary.solves_not_converged, fitted / 2);
+  EXPECT_FALSE(fit.summary.converged);
+  // The per-frame flags and the counts agree (the scaling is the extra solve).
+  for (const ModelFit* f : {&fit}) {
+    int converged = 0;
+    for (uint8_t c : f->frame_converged) converged += c;
+    const bool scaling_converged = f->summary.message.find("(converged") != std::string::npos;
+    EXPECT_EQ(f->summary.solves - f->summary.solves_not_converged,
+              converged + (scaling_converged ? 1 : 0));
+  }
+  const ModelFit enough = FitTwoStage(trial.observations, trial.rig, ArmModel(), TwoStageOptions());
+  int converged = 0;
+  for (uint8_t c : enough.frame_converged) converged += c;
+  EXPECT_EQ(enough.summary.solves - enough.summary.solves_not_converged,
+            converged + (enough.summary.message.find("(converged") != std::string::npos ? 1 : 0));
+  EXPECT_GT(converged, 0);
 }
 
 TEST(TwoStage, ExactWithoutOffsets) {

@@ -66,7 +66,12 @@ Reconstruction MakeReconstruction() {
   r.point_status.assign(5 * 28, PointStatus::kValid);
   r.point_status[3] = PointStatus::kTooFewViews;
   r.point_confidence.assign(5 * 28, 0.75);
-  r.summary = {12, 10.5, 0.25, 1.5, true, "CONVERGENCE"};
+  r.summary.iterations = 12;
+  r.summary.initial_cost = 10.5;
+  r.summary.final_cost = 0.25;
+  r.summary.seconds = 1.5;
+  r.summary.converged = true;
+  r.summary.message = "CONVERGENCE";
   return r;
 }
 
@@ -187,6 +192,54 @@ void OverwriteStringAttribute(const std::string& file, const std::string& object
 // Coordinate kinds are stored next to the joint names (attribute
 // joint_kinds) for ground truth and reconstructions; files without them
 // (written before kinds existed, or with unknown kinds) read as empty.
+// Convergence counts, per-frame flags and the observability of coordinates
+// and scale groups round-trip; a reconstruction without them (and files from
+// before they were stored) reads with empty vectors and 0 / 0 solves.
+TEST(ResultFile, RoundTripsConvergenceAndDeterminacy) {
+  testing::TempDir dir;
+  const std::string path = dir.File("c.h5");
+  const Trial trial = MakeTrial(3);
+  Reconstruction rec = MakeReconstruction();
+  rec.joint_names = {"root_tx", "elbow_flexion"};
+  rec.joint_angles.assign(5 * 2, 0.5);
+  rec.scale_group_names = {"humerus", "hand"};
+  rec.scales = {1.0, 1.05};
+  rec.summary.solves = 6;
+  rec.summary.solves_not_converged = 2;
+  rec.frame_converged = {1, 0, 1, 1, 0};
+  rec.joint_determinacy = {Determinacy::kDetermined, Determinacy::kUnobserved};
+  rec.joint_std = {0.001, NAN};
+  rec.scale_determinacy = {Determinacy::kUnobserved, Determinacy::kWeak};
+  rec.scale_std = {NAN, 0.02};
+  {
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"x: 1\n", 7, "v", {}, "results"});
+    f.WriteRig(trial.rig);
+    f.WriteTrial(trial);
+    f.WriteReconstruction(trial.id, "d", "with", rec);
+    f.WriteReconstruction(trial.id, "d", "without", MakeReconstruction());
+    Reconstruction bad = rec;
+    bad.frame_converged = {1};
+    EXPECT_THROW(f.WriteReconstruction(trial.id, "d", "bad", bad), Error);
+  }
+  const ResultFile f = ResultFile::Open(path);
+  const Reconstruction r = f.ReadReconstruction(trial.id, "d", "with");
+  EXPECT_EQ(r.summary.solves, 6);
+  EXPECT_EQ(r.summary.solves_not_converged, 2);
+  EXPECT_EQ(r.frame_converged, rec.frame_converged);
+  EXPECT_EQ(r.joint_determinacy, rec.joint_determinacy);
+  EXPECT_EQ(r.scale_determinacy, rec.scale_determinacy);
+  ASSERT_EQ(r.joint_std.size(), 2u);
+  EXPECT_EQ(r.joint_std[0], 0.001);
+  EXPECT_TRUE(std::isnan(r.joint_std[1]));
+  EXPECT_EQ(r.scale_std[1], 0.02);
+  const Reconstruction w = f.ReadReconstruction(trial.id, "d", "without");
+  EXPECT_EQ(w.summary.solves, 0);
+  EXPECT_TRUE(w.frame_converged.empty());
+  EXPECT_TRUE(w.joint_determinacy.empty());
+  EXPECT_TRUE(w.joint_std.empty());
+}
+
 TEST(ResultFile, RoundTripsJointKindsAndReadsFilesWithout) {
   testing::TempDir dir;
   const std::string path = dir.File("k.h5");
