@@ -1,6 +1,7 @@
 #include "core/keypoint_set.h"
 
 #include <algorithm>
+#include <map>
 #include <set>
 
 #include "core/error.h"
@@ -9,8 +10,7 @@
 namespace hb {
 
 KeypointSet::KeypointSet(std::string name, std::vector<std::string> names,
-                         std::vector<std::pair<int, int>> edges,
-                         std::vector<int> hand_indices)
+                         std::vector<std::pair<int, int>> edges, std::vector<int> hand_indices)
     : name_(std::move(name)),
       names_(std::move(names)),
       edges_(std::move(edges)),
@@ -35,10 +35,9 @@ KeypointSet::KeypointSet(std::string name, std::vector<std::string> names,
     for (int i = 0; i < n; ++i) hand_indices_.push_back(i);
 }
 
-KeypointSet KeypointSet::FromNames(
-    std::string name, std::vector<std::string> names,
-    const std::vector<std::pair<std::string, std::string>>& edges,
-    const std::vector<std::string>& hand_names) {
+KeypointSet KeypointSet::FromNames(std::string name, std::vector<std::string> names,
+                                   const std::vector<std::pair<std::string, std::string>>& edges,
+                                   const std::vector<std::string>& hand_names) {
   // Validate names first so that the lookups below name the set.
   KeypointSet probe(name, names, {});
   std::vector<std::pair<int, int>> idx;
@@ -59,13 +58,11 @@ KeypointSet KeypointSet::FromNames(
 
 namespace {
 
-const char* const kArmNames[] = {"sternum",       "clavicle",     "shoulder",
-                                 "elbow_lateral", "elbow_medial", "wrist_radial",
-                                 "wrist_ulnar"};
+const char* const kArmNames[] = {"sternum",      "clavicle",     "shoulder",   "elbow_lateral",
+                                 "elbow_medial", "wrist_radial", "wrist_ulnar"};
 
 std::vector<std::string> HandNames() {
-  std::vector<std::string> names = {"wrist", "thumb_cmc", "thumb_mcp", "thumb_ip",
-                                    "thumb_tip"};
+  std::vector<std::string> names = {"wrist", "thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip"};
   for (const char* digit : {"index", "middle", "ring", "little"})
     for (const char* joint : {"mcp", "pip", "dip", "tip"})
       names.push_back(std::string(digit) + "_" + joint);
@@ -97,6 +94,126 @@ KeypointSet MakeArmHand28() {
 
 KeypointSet MakeHand21() { return KeypointSet("hand_21", HandNames(), HandEdges(0)); }
 
+// The 17 COCO body keypoints in MMPose's order and names.
+std::vector<std::string> CocoBodyNames() {
+  return {"nose",          "left_eye",       "right_eye",  "left_ear",    "right_ear",
+          "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist",
+          "right_wrist",   "left_hip",       "right_hip",  "left_knee",   "right_knee",
+          "left_ankle",    "right_ankle"};
+}
+
+// face-0 .. face-67, as MMPose names the 68 face points of both whole-body sets.
+std::vector<std::string> FaceNames() {
+  std::vector<std::string> names;
+  for (int i = 0; i < 68; ++i) names.push_back("face-" + std::to_string(i));
+  return names;
+}
+
+// One hand of a whole-body set in MMPose's names, in hand_21 order:
+// <side>_hand_root, <side>_thumb1..4, then forefinger, middle_finger,
+// ring_finger and pinky_finger 1..4.
+std::vector<std::string> WholeBodyHandNames(const std::string& side) {
+  std::vector<std::string> names = {side + "_hand_root"};
+  for (const char* digit : {"thumb", "forefinger", "middle_finger", "ring_finger", "pinky_finger"})
+    for (int k = 1; k <= 4; ++k) names.push_back(side + "_" + digit + std::to_string(k));
+  return names;
+}
+
+using NamePairs = std::vector<std::pair<std::string, std::string>>;
+
+// Arms, legs, head and feet links shared by both whole-body sets.
+NamePairs LimbEdges() {
+  NamePairs e = {{"left_ankle", "left_knee"},     {"left_knee", "left_hip"},
+                 {"right_ankle", "right_knee"},   {"right_knee", "right_hip"},
+                 {"left_shoulder", "left_elbow"}, {"right_shoulder", "right_elbow"},
+                 {"left_elbow", "left_wrist"},    {"right_elbow", "right_wrist"},
+                 {"left_eye", "right_eye"},       {"nose", "left_eye"},
+                 {"nose", "right_eye"},           {"left_eye", "left_ear"},
+                 {"right_eye", "right_ear"},      {"left_ear", "left_shoulder"},
+                 {"right_ear", "right_shoulder"}};
+  for (const std::string side : {"left", "right"}) {
+    for (const char* foot : {"_big_toe", "_small_toe", "_heel"})
+      e.emplace_back(side + "_ankle", side + foot);
+    // The body's wrist to the hand's root, then the hand's own tree.
+    const std::vector<std::string> hand = WholeBodyHandNames(side);
+    e.emplace_back(side + "_wrist", hand[0]);
+    for (const auto& [a, b] : HandEdges(0)) e.emplace_back(hand[a], hand[b]);
+  }
+  return e;
+}
+
+std::vector<std::string> BothHands() {
+  std::vector<std::string> hands = WholeBodyHandNames("left");
+  const std::vector<std::string> right = WholeBodyHandNames("right");
+  hands.insert(hands.end(), right.begin(), right.end());
+  return hands;
+}
+
+// COCO-WholeBody (MMPose coco_wholebody): 17 body, 6 feet, 68 face, 21 left
+// hand (index 91 = left_hand_root), 21 right hand (112 = right_hand_root).
+KeypointSet MakeCocoWholeBody133() {
+  std::vector<std::string> names = CocoBodyNames();
+  for (const char* f : {"left_big_toe", "left_small_toe", "left_heel", "right_big_toe",
+                        "right_small_toe", "right_heel"})
+    names.push_back(f);
+  const std::vector<std::string> face = FaceNames(), hands = BothHands();
+  names.insert(names.end(), face.begin(), face.end());
+  names.insert(names.end(), hands.begin(), hands.end());
+  NamePairs edges = LimbEdges();
+  const NamePairs torso = {{"left_hip", "right_hip"},
+                           {"left_shoulder", "left_hip"},
+                           {"right_shoulder", "right_hip"},
+                           {"left_shoulder", "right_shoulder"}};
+  edges.insert(edges.end(), torso.begin(), torso.end());
+  return KeypointSet::FromNames("coco_wholebody_133", names, edges, hands);
+}
+
+// Halpe full body (MMPose halpe): the 17 COCO body points, head, neck, hip,
+// 6 feet (left/right alternating), 68 face, 21 left hand (94), 21 right hand
+// (115). MMPose calls the hand roots left_wrist/right_wrist, the names of
+// body points 9/10; they are left_hand_root/right_hand_root here, as in
+// COCO-WholeBody, because names must be unique.
+KeypointSet MakeHalpe136() {
+  std::vector<std::string> names = CocoBodyNames();
+  for (const char* f : {"head", "neck", "hip", "left_big_toe", "right_big_toe", "left_small_toe",
+                        "right_small_toe", "left_heel", "right_heel"})
+    names.push_back(f);
+  const std::vector<std::string> face = FaceNames(), hands = BothHands();
+  names.insert(names.end(), face.begin(), face.end());
+  names.insert(names.end(), hands.begin(), hands.end());
+  NamePairs edges = LimbEdges();
+  const NamePairs torso = {{"left_hip", "hip"},       {"right_hip", "hip"},
+                           {"head", "neck"},          {"neck", "hip"},
+                           {"neck", "left_shoulder"}, {"neck", "right_shoulder"}};
+  edges.insert(edges.end(), torso.begin(), torso.end());
+  return KeypointSet::FromNames("halpe_136", names, edges, hands);
+}
+
+struct BuiltinEntry {
+  const char* name;
+  const char* summary;
+  KeypointSet (*make)();
+};
+
+KeypointSet CopyArmHand28() { return KeypointSet::ArmHand28(); }
+
+const std::vector<BuiltinEntry>& BuiltinTable() {
+  static const std::vector<BuiltinEntry> table = {
+      {"arm_hand_28", "7 arm markers (MoVi subset), then the 21 hand points of hand_21",
+       &CopyArmHand28},
+      {"hand_21", "wrist, thumb_cmc..thumb_tip, then index, middle, ring, little mcp..tip",
+       &MakeHand21},
+      {"coco_wholebody_133",
+       "COCO-WholeBody: 17 body, 6 feet, 68 face, 21 left hand, 21 right hand (MMPose names)",
+       &MakeCocoWholeBody133},
+      {"halpe_136",
+       "Halpe: 17 body, head, neck, hip, 6 feet, 68 face, 21 left hand, 21 right hand "
+       "(MMPose names)",
+       &MakeHalpe136},
+  };
+  return table;
+}
+
 }  // namespace
 
 const KeypointSet& KeypointSet::ArmHand28() {
@@ -105,10 +222,35 @@ const KeypointSet& KeypointSet::ArmHand28() {
 }
 
 const KeypointSet& KeypointSet::Builtin(const std::string& name) {
-  static const KeypointSet* hand21 = new KeypointSet(MakeHand21());
+  static const auto* sets = [] {
+    auto* m = new std::map<std::string, KeypointSet>;
+    for (const BuiltinEntry& e : BuiltinTable()) m->emplace(e.name, e.make());
+    return m;
+  }();
   if (name == "arm_hand_28") return ArmHand28();
-  if (name == "hand_21") return *hand21;
-  HB_THROW(UnknownNameMessage("built-in keypoint set", name, BuiltinNames()));
+  const auto it = sets->find(name);
+  if (it == sets->end())
+    HB_THROW(UnknownNameMessage("built-in keypoint set", name, BuiltinNames()));
+  return it->second;
+}
+
+std::string KeypointSet::DescribeBuiltins() {
+  std::string out;
+  for (const BuiltinEntry& e : BuiltinTable())
+    out += StrCat("  ", e.name, " (", Builtin(e.name).size(), " keypoints) - ", e.summary, "\n");
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> KeypointSet::HandAliases(
+    const std::string& builtin, const std::string& side) {
+  if (builtin != "coco_wholebody_133" && builtin != "halpe_136")
+    HB_THROW("keypoint set '", builtin,
+             "' has no whole-body hands to alias (coco_wholebody_133, halpe_136 do)");
+  if (side != "left" && side != "right") HB_THROW("hand side '", side, "': left or right");
+  const std::vector<std::string> from = WholeBodyHandNames(side), to = HandNames();
+  std::vector<std::pair<std::string, std::string>> out;
+  for (size_t i = 0; i < from.size(); ++i) out.emplace_back(from[i], to[i]);
+  return out;
 }
 
 namespace {
@@ -133,8 +275,10 @@ KeypointSet KeypointSet::FromConfig(const ConfigNode& node) {
     }
   }
   if (!node.IsMap())
-    HB_THROW(node.Where(), ": a keypoint set is a built-in name or a map with name, keypoints, "
-             "edges, hand; got ", ConfigNode::KindName(node.kind()));
+    HB_THROW(node.Where(),
+             ": a keypoint set is a built-in name or a map with name, keypoints, "
+             "edges, hand; got ",
+             ConfigNode::KindName(node.kind()));
   const std::vector<std::string> known = {"name", "keypoints", "edges", "hand"};
   for (const ConfigNode::Entry& e : node.entries())
     if (std::find(known.begin(), known.end(), e.key) == known.end())
@@ -166,7 +310,11 @@ KeypointSet KeypointSet::FromConfig(const ConfigNode& node) {
   }
 }
 
-std::vector<std::string> KeypointSet::BuiltinNames() { return {"arm_hand_28", "hand_21"}; }
+std::vector<std::string> KeypointSet::BuiltinNames() {
+  std::vector<std::string> names;
+  for (const BuiltinEntry& e : BuiltinTable()) names.push_back(e.name);
+  return names;
+}
 
 int KeypointSet::Find(const std::string& name) const {
   for (int i = 0; i < size(); ++i)

@@ -36,9 +36,29 @@ class KeypointSet {
 
   // The built-in 28-point arm+hand set, named "arm_hand_28".
   static const KeypointSet& ArmHand28();
-  // Built-in sets by name ("arm_hand_28", "hand_21"); throws listing them.
+  // Built-in sets by name; throws listing them:
+  //   arm_hand_28         this project's 28 arm+hand points (above)
+  //   hand_21             the 21 hand points of arm_hand_28 alone
+  //   coco_wholebody_133  COCO-WholeBody in MMPose's order and names: 17 body,
+  //                       6 feet, face-0..face-67, left hand from index 91
+  //                       (left_hand_root), right hand from 112
+  //   halpe_136           Halpe in MMPose's order and names: 17 body, head,
+  //                       neck, hip, 6 feet, face-0..face-67, left hand from
+  //                       94, right hand from 115; MMPose's duplicate hand-root
+  //                       names left_wrist/right_wrist are left_hand_root /
+  //                       right_hand_root here
+  // The whole-body sets' hand_indices are their 42 hand points.
   static const KeypointSet& Builtin(const std::string& name);
   static std::vector<std::string> BuiltinNames();
+  // One line per built-in set: "  name (N keypoints) - summary\n".
+  static std::string DescribeBuiltins();
+  // The 21 keypoints of one hand ("left" or "right") of a whole-body
+  // built-in (coco_wholebody_133, halpe_136) with the hand_21 name each
+  // stands for, in hand_21 order: {"right_hand_root", "wrist"},
+  // {"right_thumb1", "thumb_cmc"}, ... {"right_pinky_finger4", "little_tip"}.
+  // Throws for other sets or sides.
+  static std::vector<std::pair<std::string, std::string>> HandAliases(const std::string& builtin,
+                                                                      const std::string& side);
 
   const std::string& name() const { return name_; }
   int size() const { return static_cast<int>(names_.size()); }

@@ -25,7 +25,18 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Persons of one frame of one camera, in the file's keypoint order.
 using Person = std::vector<Detection2D>;
-using Frames = std::vector<std::vector<Person>>;  // [t][person]
+
+// One camera's frames as read: frame ids ascending and unique, the persons of
+// each id, and the OpenPose points made missing for a zero coordinate.
+struct CameraFrames {
+  std::vector<long long> ids;
+  std::vector<std::vector<Person>> persons;  // parallel to ids
+  int zero_coordinate_points = 0;
+};
+
+// More frames than this between the first and the last frame id is taken for
+// a wrong id, not a recording (10^7 frames are 46 hours at 60 fps).
+constexpr long long kMaxFrames = 10000000;
 
 const std::vector<std::string>& Formats() {
   static const std::vector<std::string> f = {"openpose_json", "mmpose_json", "csv"};
@@ -52,6 +63,9 @@ const std::map<std::string, std::vector<std::string>>& Layouts() {
         "left_knee", "right_knee", "left_ankle", "right_ankle"}},
       // 21 hand points (OpenPose hand, COCO-WholeBody hand, MMPose): the built-in hand_21 names.
       {"hand_21", KeypointSet::Builtin("hand_21").names()},
+      // Whole-body layouts = the built-in sets of the same names (MMPose's names).
+      {"coco_wholebody_133", KeypointSet::Builtin("coco_wholebody_133").names()},
+      {"halpe_136", KeypointSet::Builtin("halpe_136").names()},
   };
   return *layouts;
 }
@@ -118,8 +132,11 @@ long long FrameNumber(const std::string& filename) {
   return value;
 }
 
-// The JSON files of a directory, ordered by frame number (name when unnumbered).
-std::vector<std::string> FrameFiles(const std::string& dir, const std::string& camera) {
+// The JSON files of a directory with their frame ids: the last number in each
+// file name, ordered by it. When no name has a number the ids are the
+// positions in name order; numbered and unnumbered files together are an error.
+std::vector<std::pair<long long, std::string>> FrameFiles(const std::string& dir,
+                                                          const std::string& camera) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     HB_THROW("precomputed: camera '", camera, "': no directory ", dir, ParentListing(dir));
@@ -131,13 +148,18 @@ std::vector<std::string> FrameFiles(const std::string& dir, const std::string& c
   }
   if (files.empty()) HB_THROW("precomputed: camera '", camera, "': no .json files in ", dir);
   std::sort(files.begin(), files.end());
+  if (files.front().first < 0) {
+    if (files.back().first >= 0)
+      HB_THROW("precomputed: camera '", camera, "': ", files.front().second,
+               " has no frame number in its name but ", files.back().second,
+               " has: name every file of a camera with its frame number, or none");
+    for (size_t i = 0; i < files.size(); ++i) files[i].first = static_cast<long long>(i);
+  }
   for (size_t i = 1; i < files.size(); ++i)
-    if (files[i].first >= 0 && files[i].first == files[i - 1].first)
+    if (files[i].first == files[i - 1].first)
       HB_THROW("precomputed: camera '", camera, "': ", files[i - 1].second, " and ",
                files[i].second, " have the same frame number ", files[i].first);
-  std::vector<std::string> out;
-  for (auto& f : files) out.push_back(std::move(f.second));
-  return out;
+  return files;
 }
 
 double Number(const json& v, const std::string& where) {
@@ -151,9 +173,12 @@ Detection2D MakeDetection(double u, double v, double c) {
   return {u, v, c};
 }
 
-// OpenPose: people[].<field> = [x, y, c] * n; (0, 0, 0) and c = 0 are missing.
+// OpenPose: people[].<field> = [x, y, c] * n; c = 0 and a point with x = 0 or
+// y = 0 are missing (OpenPose writes (0, 0, 0) for a missing point; some
+// writers keep a confidence there). Those with confidence > 0 are counted.
 std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string& field,
-                                      size_t num_keypoints, const std::string& layout_name) {
+                                      size_t num_keypoints, const std::string& layout_name,
+                                      int* zero_coordinate_points) {
   const json doc = ParseJsonFile(file);
   if (!doc.is_object() || !doc.contains("people") || !doc["people"].is_array())
     HB_THROW(file, ": not an OpenPose file (needs an object with a \"people\" array)");
@@ -176,7 +201,9 @@ std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string
       const double c = Number(arr[3 * j + 2], StrCat(where, "[", 3 * j + 2, "]"));
       if (c < 0 || c > 1)
         HB_THROW(where, "[", 3 * j + 2, "] = ", c, ": a confidence must be in [0, 1]");
-      person[j] = (u == 0 && v == 0) ? Detection2D{kNaN, kNaN, 0.0} : MakeDetection(u, v, c);
+      const bool zero = u == 0 || v == 0;
+      if (zero && c > 0) ++*zero_coordinate_points;
+      person[j] = zero ? Detection2D{kNaN, kNaN, 0.0} : MakeDetection(u, v, c);
     }
     persons.push_back(std::move(person));
   }
@@ -238,15 +265,50 @@ std::vector<Person> ReadMmposeInstances(const json& list, const std::string& whe
   return out;
 }
 
-Frames ReadMmposeCamera(const std::string& path, const std::string& camera, size_t num_keypoints,
-                        const std::string& layout_name, bool clip) {
+CameraFrames ReadOpenPoseCamera(const std::string& dir, const std::string& camera,
+                                const std::string& field, size_t num_keypoints,
+                                const std::string& layout_name) {
+  CameraFrames cam;
+  for (const auto& [id, file] : FrameFiles(dir, camera)) {
+    cam.ids.push_back(id);
+    cam.persons.push_back(
+        ReadOpenPoseFrame(file, field, num_keypoints, layout_name, &cam.zero_coordinate_points));
+  }
+  return cam;
+}
+
+// The frame id of entry f of an MMPose video file: its frame_id, or f when no
+// entry has one. Ids must increase in file order.
+long long MmposeFrameId(const json& frame, size_t f, bool with_ids, const CameraFrames& cam,
+                        const std::string& where) {
+  if (frame.contains("frame_id") != with_ids)
+    HB_THROW(
+        where,
+        with_ids ? " has no frame_id but entry 0 has one" : " has a frame_id but entry 0 has none",
+        ": give every entry a frame_id, or none");
+  if (!with_ids) return static_cast<long long>(f);
+  if (!frame["frame_id"].is_number_integer()) HB_THROW(where, ": frame_id is not an integer");
+  const long long id = frame["frame_id"].get<long long>();
+  if (!cam.ids.empty() && id <= cam.ids.back())
+    HB_THROW(where, ": frame_id ", id,
+             id == cam.ids.back()
+                 ? " repeats the previous entry's"
+                 : StrCat(" is smaller than the previous entry's ", cam.ids.back()),
+             " (frame ids must increase in file order)");
+  return id;
+}
+
+CameraFrames ReadMmposeCamera(const std::string& path, const std::string& camera,
+                              size_t num_keypoints, const std::string& layout_name, bool clip) {
   std::error_code ec;
-  Frames frames;
+  CameraFrames cam;
   if (fs::is_directory(path, ec)) {
-    for (const std::string& file : FrameFiles(path, camera))
-      frames.push_back(
+    for (const auto& [id, file] : FrameFiles(path, camera)) {
+      cam.ids.push_back(id);
+      cam.persons.push_back(
           ReadMmposeInstances(ParseJsonFile(file), file, num_keypoints, layout_name, clip));
-    return frames;
+    }
+    return cam;
   }
   if (!fs::exists(path, ec))
     HB_THROW("precomputed: camera '", camera, "': no file or directory ", path,
@@ -258,33 +320,18 @@ Frames ReadMmposeCamera(const std::string& path, const std::string& camera, size
     HB_THROW(
         path,
         ": an MMPose video file is a list of {frame_id, instances} (or {instance_info: [...]})");
-  // Frames by frame_id when present (the demos count from 1), else in order.
-  std::vector<std::pair<long long, std::vector<Person>>> numbered;
+  if (list->empty()) HB_THROW(path, ": no frames (an empty list)");
+  const bool with_ids = (*list)[0].is_object() && (*list)[0].contains("frame_id");
   for (size_t f = 0; f < list->size(); ++f) {
     const json& frame = (*list)[f];
     const std::string where = StrCat(path, ": frame entry ", f);
     if (!frame.is_object() || !frame.contains("instances"))
       HB_THROW(where, " has no \"instances\"");
-    long long id = static_cast<long long>(f);
-    if (frame.contains("frame_id")) {
-      if (!frame["frame_id"].is_number_integer()) HB_THROW(where, ": frame_id is not an integer");
-      id = frame["frame_id"].get<long long>();
-    }
-    numbered.emplace_back(id, ReadMmposeInstances(frame["instances"], where + " instances",
-                                                  num_keypoints, layout_name, clip));
+    cam.ids.push_back(MmposeFrameId(frame, f, with_ids, cam, where));
+    cam.persons.push_back(ReadMmposeInstances(frame["instances"], where + " instances",
+                                              num_keypoints, layout_name, clip));
   }
-  std::stable_sort(numbered.begin(), numbered.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  if (numbered.empty()) return frames;
-  const long long first = numbered.front().first;
-  for (size_t i = 0; i < numbered.size(); ++i) {
-    if (i > 0 && numbered[i].first == numbered[i - 1].first)
-      HB_THROW(path, ": frame_id ", numbered[i].first, " appears twice");
-    const size_t index = static_cast<size_t>(numbered[i].first - first);
-    if (frames.size() <= index) frames.resize(index + 1);
-    frames[index] = std::move(numbered[i].second);
-  }
-  return frames;
+  return cam;
 }
 
 std::string Trim(const std::string& s) {
@@ -312,9 +359,10 @@ double CsvNumber(const std::string& cell, const std::string& where, const std::s
   return v;
 }
 
-// All cameras from one or more CSV files: [c][t] of one person each.
-std::vector<Frames> ReadCsv(const std::vector<std::string>& files, const Rig& rig,
-                            const std::vector<std::string>& file_keypoints) {
+// All cameras from one or more CSV files, one person per frame; the frame
+// column is the frame id.
+std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const Rig& rig,
+                                  const std::vector<std::string>& file_keypoints) {
   const size_t C = rig.size();
   std::vector<std::map<long long, Person>> rows(C);
   std::set<std::tuple<size_t, long long, size_t>> seen;
@@ -372,12 +420,14 @@ std::vector<Frames> ReadCsv(const std::vector<std::string>& files, const Rig& ri
     }
     if (col.empty()) HB_THROW(file, ": empty CSV file (needs the header ", Join(needed, ","), ")");
   }
-  std::vector<Frames> out(C);
+  std::vector<CameraFrames> out(C);
   for (size_t c = 0; c < C; ++c) {
     if (rows[c].empty())
       HB_THROW("precomputed: ", Join(files, ", "), " has no rows for camera '", rig[c].name(), "'");
-    out[c].resize(rows[c].rbegin()->first + 1);
-    for (auto& [t, person] : rows[c]) out[c][t].push_back(std::move(person));
+    for (auto& [t, person] : rows[c]) {
+      out[c].ids.push_back(t);
+      out[c].persons.push_back({std::move(person)});
+    }
   }
   return out;
 }
@@ -397,8 +447,12 @@ const OptionFields<PrecomputedOptions>& PrecomputedOptions::Fields() {
                 Rule::OneOf({"pose_keypoints_2d", "hand_right_keypoints_2d",
                              "hand_left_keypoints_2d", "face_keypoints_2d"}))
            .Add("layout", &PrecomputedOptions::layout, "",
-                "keypoint order in the file: body_25, body_25b, coco_17, hand_21 (\"\" = the "
-                "experiment's keypoint set)")
+                "keypoint order in the file: body_25, body_25b, coco_17, hand_21, "
+                "coco_wholebody_133, halpe_136 (\"\" = the experiment's keypoint set)")
+           .Add("hand_side", &PrecomputedOptions::hand_side, "",
+                "coco_wholebody_133 / halpe_136 layouts: the hand whose 21 points also answer to "
+                "the hand_21 names (wrist, thumb_cmc, ...)",
+                Rule::OneOf({"right", "left"}))
            .Add("file_keypoints", &PrecomputedOptions::file_keypoints, "",
                 "keypoint names in file order (overrides layout)")
            .Add("allow_missing_keypoints", &PrecomputedOptions::allow_missing_keypoints, "",
@@ -445,83 +499,174 @@ PrecomputedDetector::PrecomputedDetector(PrecomputedOptions options)
   options_.Check();
 }
 
+namespace {
+
+bool IsWholeBodyLayout(const std::string& layout) {
+  return layout == "coco_wholebody_133" || layout == "halpe_136";
+}
+
+// The file's keypoint names (file_names, described by layout_name) and, per
+// experiment keypoint, its position among them (-1: absent). Keypoints match
+// by name; with a whole-body layout the hand_21 names also match the points
+// of the hand `hand_side`.
+std::vector<int> MapKeypoints(const PrecomputedOptions& options, const KeypointSet& set,
+                              std::vector<std::string>* file_names, std::string* layout_name) {
+  *file_names = options.file_keypoints;
+  *layout_name = "file_keypoints";
+  std::map<std::string, std::string> alias;
+  if (file_names->empty() && !options.layout.empty()) {
+    *file_names = PrecomputedLayout(options.layout);
+    *layout_name = "layout " + options.layout;
+    if (IsWholeBodyLayout(options.layout))
+      for (const auto& [file, hand] : KeypointSet::HandAliases(options.layout, options.hand_side))
+        alias[hand] = file;
+  }
+  if (file_names->empty()) {
+    *file_names = set.names();
+    *layout_name = "keypoint set " + set.name();
+  }
+  std::vector<int> file_index(set.size(), -1);
+  std::vector<std::string> absent;
+  for (int j = 0; j < set.size(); ++j) {
+    auto it = std::find(file_names->begin(), file_names->end(), set.Name(j));
+    if (it == file_names->end() && alias.count(set.Name(j)))
+      it = std::find(file_names->begin(), file_names->end(), alias[set.Name(j)]);
+    if (it != file_names->end())
+      file_index[j] = static_cast<int>(it - file_names->begin());
+    else
+      absent.push_back(set.Name(j));
+  }
+  if (!absent.empty() && !options.allow_missing_keypoints)
+    HB_THROW("precomputed: keypoints of set '", set.name(), "' not in the file's ", *layout_name,
+             ": ", Join(absent, ", "), " (file keypoints: ", Join(*file_names, ", "),
+             "; allow_missing_keypoints: true leaves them missing)");
+  if (static_cast<int>(absent.size()) == set.size())
+    HB_THROW("precomputed: no keypoint of set '", set.name(), "' is in the file's ", *layout_name);
+  return file_index;
+}
+
+// Every camera's frames, where[c] = the file or directory read.
+std::vector<CameraFrames> ReadCameras(const PrecomputedOptions& options, const Rig& rig,
+                                      const std::string& source_path,
+                                      const std::vector<std::string>& file_names,
+                                      const std::string& layout_name,
+                                      std::vector<std::string>* where) {
+  const size_t C = rig.size();
+  where->resize(C);
+  for (size_t c = 0; c < C; ++c)
+    (*where)[c] = ResolvePath(options.path, rig[c].name(), source_path);
+  if (options.format == "csv") {
+    std::vector<std::string> files;
+    for (const std::string& w : *where)
+      if (std::find(files.begin(), files.end(), w) == files.end()) files.push_back(w);
+    return ReadCsv(files, rig, file_names);
+  }
+  std::vector<CameraFrames> cams(C);
+  for (size_t c = 0; c < C; ++c)
+    cams[c] = options.format == "openpose_json"
+                  ? ReadOpenPoseCamera((*where)[c], rig[c].name(), options.openpose_field,
+                                       file_names.size(), layout_name)
+                  : ReadMmposeCamera((*where)[c], rig[c].name(), file_names.size(), layout_name,
+                                     options.clip_scores);
+  return cams;
+}
+
+// The trial's frame axis: frame 0 is `origin` (CSV: frame 0; otherwise the
+// smallest first id over the cameras); returns the number of frames, checked
+// against num_frames when that is known.
+size_t FrameAxis(const std::vector<CameraFrames>& cams, const Rig& rig,
+                 const std::vector<std::string>& where, bool zero_origin, int num_frames,
+                 long long* origin) {
+  *origin = zero_origin ? 0 : cams[0].ids.front();
+  size_t last = 0;
+  for (size_t c = 0; c < cams.size(); ++c) {
+    if (!zero_origin) *origin = std::min(*origin, cams[c].ids.front());
+    if (cams[c].ids.back() > cams[last].ids.back()) last = c;
+  }
+  const long long last_id = cams[last].ids.back();
+  const long long frames = last_id - *origin + 1;
+  const std::string axis = StrCat(
+      "frame 0 is id ", *origin,
+      zero_origin ? " (CSV frames count from 0)" : ", the smallest first id over the cameras");
+  if (frames > kMaxFrames || (num_frames > 0 && frames > num_frames))
+    HB_THROW("precomputed: camera '", rig[last].name(), "' has frame id ", last_id, " (",
+             where[last], "), frame ", frames - 1, " of the trial (", axis, "), but the trial has ",
+             num_frames > 0 ? num_frames : kMaxFrames,
+             num_frames > 0 ? " frames" : " frames at most");
+  if (num_frames > 0 && frames < num_frames)
+    HB_THROW("precomputed: the detections have ", frames, " frames (ids ", *origin, "..", last_id,
+             ", ", axis, "; ", where[last], ") but the trial has ", num_frames);
+  return static_cast<size_t>(frames);
+}
+
+// The report's notes: the spread of the cameras' first and last frame ids and,
+// for OpenPose, the points made missing for a zero coordinate.
+std::vector<std::string> ReportNotes(const PrecomputedDetections& d, const std::string& format) {
+  long long first_min = d.cameras[0].first_id, first_max = first_min;
+  long long last_min = d.cameras[0].last_id, last_max = last_min;
+  std::vector<std::string> per_camera, zero;
+  for (const PrecomputedCameraReport& c : d.cameras) {
+    first_min = std::min(first_min, c.first_id);
+    first_max = std::max(first_max, c.first_id);
+    last_min = std::min(last_min, c.last_id);
+    last_max = std::max(last_max, c.last_id);
+    per_camera.push_back(
+        StrCat(c.camera, " ", c.first_id, "..", c.last_id, " (", c.frames_read, " frames)"));
+    zero.push_back(StrCat(c.camera, " ", c.zero_coordinate_points));
+  }
+  std::vector<std::string> notes = {
+      StrCat("frame ids: frame 0 is id ", d.first_frame_id, ", ", d.observations.num_frames(),
+             " frames; first ids spread ", first_max - first_min, " (", first_min, "..", first_max,
+             "), last ids spread ", last_max - last_min, " (", last_min, "..", last_max, "); ",
+             Join(per_camera, ", "), "; frames a camera lacks are empty")};
+  if (format == "openpose_json")
+    notes.push_back(
+        StrCat("openpose_json: points at x = 0 or y = 0 with confidence > 0 made "
+               "missing: ",
+               Join(zero, ", ")));
+  return notes;
+}
+
+}  // namespace
+
 Observations2D PrecomputedDetector::Detect(const DetectorInput& input) const {
+  return DetectWithDetails(input).observations;
+}
+
+PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput& input) const {
   if (!input.rig || input.rig->empty()) HB_THROW("precomputed: the trial has no rig");
   if (!input.keypoints) HB_THROW("precomputed: the trial has no keypoint set");
   const Rig& rig = *input.rig;
   const KeypointSet& set = *input.keypoints;
   const size_t C = rig.size();
 
-  // The file's keypoint order and its map to the experiment's set.
-  std::vector<std::string> file_names = options_.file_keypoints;
-  std::string layout_name = "file_keypoints";
-  if (file_names.empty() && !options_.layout.empty()) {
-    file_names = PrecomputedLayout(options_.layout);
-    layout_name = "layout " + options_.layout;
+  std::vector<std::string> file_names, where;
+  std::string layout_name;
+  const std::vector<int> file_index = MapKeypoints(options_, set, &file_names, &layout_name);
+  const std::vector<CameraFrames> cams =
+      ReadCameras(options_, rig, input.source_path, file_names, layout_name, &where);
+  PrecomputedDetections out;
+  const size_t T =
+      FrameAxis(cams, rig, where, options_.format == "csv", input.num_frames, &out.first_frame_id);
+  // [c][t]: the persons of frame t, nullptr where the camera has none.
+  std::vector<std::vector<const std::vector<Person>*>> at(C, {T, nullptr});
+  for (size_t c = 0; c < C; ++c) {
+    for (size_t i = 0; i < cams[c].ids.size(); ++i)
+      at[c][cams[c].ids[i] - out.first_frame_id] = &cams[c].persons[i];
+    out.cameras.push_back({rig[c].name(), where[c], cams[c].ids.front(), cams[c].ids.back(),
+                           static_cast<int>(cams[c].ids.size()), cams[c].zero_coordinate_points});
   }
-  if (file_names.empty()) {
-    file_names = set.names();
-    layout_name = "keypoint set " + set.name();
-  }
-  std::vector<int> file_index(set.size(), -1);
-  std::vector<std::string> absent;
-  for (int j = 0; j < set.size(); ++j) {
-    const auto it = std::find(file_names.begin(), file_names.end(), set.Name(j));
-    if (it != file_names.end())
-      file_index[j] = static_cast<int>(it - file_names.begin());
-    else
-      absent.push_back(set.Name(j));
-  }
-  if (!absent.empty() && !options_.allow_missing_keypoints)
-    HB_THROW("precomputed: keypoints of set '", set.name(), "' not in the file's ", layout_name,
-             ": ", Join(absent, ", "), " (file keypoints: ", Join(file_names, ", "),
-             "; allow_missing_keypoints: true leaves them missing)");
-  if (static_cast<int>(absent.size()) == set.size())
-    HB_THROW("precomputed: no keypoint of set '", set.name(), "' is in the file's ", layout_name);
 
-  // Read every camera: [c][t][person][file keypoint].
-  std::vector<Frames> cams(C);
-  std::vector<std::string> where(C);
-  if (options_.format == "csv") {
-    std::vector<std::string> files;
-    for (size_t c = 0; c < C; ++c) {
-      where[c] = ResolvePath(options_.path, rig[c].name(), input.source_path);
-      if (std::find(files.begin(), files.end(), where[c]) == files.end()) files.push_back(where[c]);
-    }
-    cams = ReadCsv(files, rig, file_names);
-  } else {
-    for (size_t c = 0; c < C; ++c) {
-      where[c] = ResolvePath(options_.path, rig[c].name(), input.source_path);
-      if (options_.format == "openpose_json") {
-        for (const std::string& file : FrameFiles(where[c], rig[c].name()))
-          cams[c].push_back(
-              ReadOpenPoseFrame(file, options_.openpose_field, file_names.size(), layout_name));
-      } else {
-        cams[c] = ReadMmposeCamera(where[c], rig[c].name(), file_names.size(), layout_name,
-                                   options_.clip_scores);
-      }
-    }
-  }
-  const size_t T = cams[0].size();
-  for (size_t c = 1; c < C; ++c)
-    if (cams[c].size() != T)
-      HB_THROW("precomputed: camera '", rig[0].name(), "' has ", T, " frames (", where[0],
-               ") but camera '", rig[c].name(), "' has ", cams[c].size(), " (", where[c],
-               "): every camera needs the same frames");
-  if (input.num_frames > 0 && static_cast<size_t>(input.num_frames) != T)
-    HB_THROW("precomputed: the detections have ", T, " frames (", where[0], ") but the trial has ",
-             input.num_frames);
-  if (T == 0) HB_THROW("precomputed: no frames in ", where[0]);
-
-  Observations2D obs(static_cast<int>(T), static_cast<int>(C), set, input.fps_hz);
+  out.observations = Observations2D(static_cast<int>(T), static_cast<int>(C), set, input.fps_hz);
   PersonSelectionOptions po;
   po.rule = PersonRuleFromName(options_.person);
   po.min_confidence = std::max(options_.person_min_confidence, options_.min_confidence);
   for (size_t t = 0; t < T; ++t) {
     // Candidates in the experiment's keypoint order.
     PersonCandidates cand(C);
-    for (size_t c = 0; c < C; ++c)
-      for (const Person& person : cams[c][t]) {
+    for (size_t c = 0; c < C; ++c) {
+      if (!at[c][t]) continue;
+      for (const Person& person : *at[c][t]) {
         std::vector<Detection2D> mapped(set.size(), Detection2D{kNaN, kNaN, 0.0});
         for (int j = 0; j < set.size(); ++j) {
           if (file_index[j] < 0) continue;
@@ -530,17 +675,19 @@ Observations2D PrecomputedDetector::Detect(const DetectorInput& input) const {
         }
         cand[c].push_back(std::move(mapped));
       }
+    }
     const std::vector<int> chosen = SelectPersons(rig, cand, po);
     for (size_t c = 0; c < C; ++c) {
       if (chosen[c] < 0) continue;  // nobody in this view: all missing
       const auto& person = cand[c][chosen[c]];
       for (int j = 0; j < set.size(); ++j)
         if (!person[j].IsMissing())
-          obs.Set(static_cast<int>(t), static_cast<int>(c), j, person[j].u, person[j].v,
-                  person[j].confidence);
+          out.observations.Set(static_cast<int>(t), static_cast<int>(c), j, person[j].u,
+                               person[j].v, person[j].confidence);
     }
   }
-  return obs;
+  out.notes = ReportNotes(out, options_.format);
+  return out;
 }
 
 void RegisterPrecomputedDetector(DetectorRegistry* registry) {

@@ -8,16 +8,20 @@
 // relative to the trial directory DetectorInput::source_path unless absolute):
 // - openpose_json: per camera a directory of per-frame JSON files as OpenPose
 //   writes them ({"people": [{"pose_keypoints_2d": [x, y, c, ...]}, ...]}),
-//   frames ordered by the last number in the file name. Keypoints written as
-//   (0, 0, 0) are missing.
+//   the frame id of a file the last number in its name. Keypoints with x = 0
+//   or y = 0 are missing whatever their confidence (OpenPose writes (0, 0, 0)).
 // - mmpose_json: per camera either one JSON file of frames
 //   ([{"frame_id": k, "instances": [...]}] or {"instance_info": [...]}, as
-//   MMPose's inferencer and demos write for videos) or a directory of
-//   per-frame files, each a list of instances (or {"instances": [...]}). An
+//   MMPose's inferencer and demos write for videos; ids must increase in file
+//   order) or a directory of per-frame files (ids from the names, as for
+//   OpenPose), each a list of instances (or {"instances": [...]}). An
 //   instance has "keypoints" [[x, y], ...] and "keypoint_scores" [s, ...].
 // - csv: one file with the header frame,camera,keypoint,u,v,confidence (any
 //   column order; frame 0-based; keypoint by name; empty or nan u/v =
 //   missing). Single person.
+// Frames are placed by frame id on one axis for all cameras: frame 0 is the
+// smallest first id over the cameras (CSV: frame 0); a camera without an id
+// has an empty frame there.
 // Pixels are taken as written: (0, 0) is the centre of the top-left pixel in
 // OpenPose and MMPose, as in handbench.
 
@@ -38,9 +42,13 @@ struct PrecomputedOptions {
   // openpose_json: which array of each person to read.
   std::string openpose_field = "pose_keypoints_2d";
   // Keypoint order in the file: a layout name (body_25, body_25b, coco_17,
-  // hand_21) or "" for the experiment's own set in its order. Overridden by
-  // `file_keypoints` when that is non-empty.
+  // hand_21, coco_wholebody_133, halpe_136) or "" for the experiment's own
+  // set in its order. Overridden by `file_keypoints` when that is non-empty.
   std::string layout;
+  // coco_wholebody_133 / halpe_136 layouts: the hand (right or left) whose 21
+  // points also answer to the hand_21 names (wrist, thumb_cmc, ...), so that
+  // the file feeds hand_21 or arm_hand_28 (KeypointSet::HandAliases).
+  std::string hand_side = "right";
   std::vector<std::string> file_keypoints;  // names in file order
   // Experiment keypoints the file does not have: an error (false), or always
   // missing (true), e.g. hand-only detections in the arm+hand set.
@@ -64,15 +72,37 @@ struct PrecomputedOptions {
 const std::vector<std::string>& PrecomputedLayout(const std::string& name);
 std::vector<std::string> PrecomputedLayoutNames();
 
+// What one camera's files held.
+struct PrecomputedCameraReport {
+  std::string camera;
+  std::string path;        // the file or directory read
+  long long first_id = 0;  // its first and last frame id
+  long long last_id = 0;
+  int frames_read = 0;  // frame entries (files, list entries, CSV frames)
+  // openpose_json: points at x = 0 or y = 0 with confidence > 0, made missing.
+  int zero_coordinate_points = 0;
+};
+
+struct PrecomputedDetections {
+  Observations2D observations;
+  long long first_frame_id = 0;  // the frame id of frame 0
+  std::vector<PrecomputedCameraReport> cameras;
+  // One line each: the spread of the cameras' first and last ids; for
+  // openpose_json the zero-coordinate counts per camera.
+  std::vector<std::string> notes;
+};
+
 class PrecomputedDetector : public Detector {
  public:
   explicit PrecomputedDetector(PrecomputedOptions options);
-  // Needs input.rig and input.keypoints; input.num_frames > 0 is checked
-  // against the files' frame count. Throws hb::Error naming the file (and
-  // position, row or person) for missing files or directories, malformed
-  // JSON or CSV, wrong keypoint counts, cameras that are not the rig's and
-  // cameras with different frame counts.
+  // Needs input.rig and input.keypoints; with input.num_frames > 0 the
+  // detections must span exactly that many frames. Throws hb::Error naming
+  // the file (and position, entry, row or person) for missing files or
+  // directories, malformed JSON or CSV, wrong keypoint counts, cameras that
+  // are not the rig's, frame ids that repeat or go backwards in a file, and
+  // ids past the trial's frames.
   Observations2D Detect(const DetectorInput& input) const override;
+  PrecomputedDetections DetectWithDetails(const DetectorInput& input) const;
 
  private:
   PrecomputedOptions options_;

@@ -10,7 +10,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include "core/error.h"
 #include "core/rig_io.h"
@@ -238,25 +241,198 @@ TEST(Precomputed, WrongKeypointCount) {
       AllOf(HasSubstr("mmpose/c1.json"), HasSubstr("keypoints has 6 keypoints, expected 5")));
 }
 
-TEST(Precomputed, FrameCountMismatchBetweenCameras) {
+// Fixture frames t that must be empty in camera c (a, b: camera, frame).
+void ExpectSubjectExcept(const Observations2D& obs, const std::set<std::pair<int, int>>& empty) {
+  ASSERT_EQ(obs.num_frames(), 4);
+  const Points3D truth = FixtureTruth();
+  for (int t = 0; t < 4; ++t)
+    for (int c = 0; c < 3; ++c)
+      for (int j = 0; j < 5; ++j) {
+        SCOPED_TRACE(::testing::Message() << "t " << t << " c " << c << " j " << j);
+        const Detection2D& d = obs.at(t, c, j);
+        if (empty.count({c, t}) || (t == 1 && c == 1 && Fixture5().Name(j) == "lwrist")) {
+          EXPECT_TRUE(d.IsMissing());
+          continue;
+        }
+        const Eigen::Vector2d px = FixtureRig()[c].Project(truth.at(t, j));
+        EXPECT_NEAR(d.u, px.x(), 1e-6);
+        EXPECT_NEAR(d.v, px.y(), 1e-6);
+      }
+}
+
+TEST(Precomputed, OpenPoseFilesArePlacedByTheirNumber) {
+  // c2 lacks its first two files, c3 its last, c1 one in the middle: each
+  // leaves empty frames where it is, the other frames keep their numbers.
   testing::TempDir dir;
   CopyOpenPose(dir);
-  fs::remove(dir.File("pose/c2_json/c2.0003.json"));
+  for (const char* f : {"c2_json/c2.0000.json", "c2_json/c2.0001.json", "c3_json/c3.0003.json",
+                        "c1_json/c1.0002.json"})
+    fs::remove(dir.File(std::string("pose/") + f));
+  DetectorInput in;
+  in.rig = &FixtureRig();
+  in.keypoints = &Fixture5();
+  in.source_path = dir.path();
+  const PrecomputedDetections d =
+      PrecomputedDetector(FixtureOptions("openpose_json")).DetectWithDetails(in);
+  ExpectSubjectExcept(d.observations, {{1, 0}, {1, 1}, {2, 3}, {0, 2}});
+  EXPECT_EQ(d.first_frame_id, 0);
+  ASSERT_EQ(d.cameras.size(), 3u);
+  EXPECT_EQ(d.cameras[1].first_id, 2);
+  EXPECT_EQ(d.cameras[1].frames_read, 2);
+  EXPECT_EQ(d.cameras[2].last_id, 2);
+  EXPECT_EQ(d.cameras[0].frames_read, 3);
+  ASSERT_FALSE(d.notes.empty());
+  EXPECT_THAT(d.notes[0],
+              AllOf(HasSubstr("first ids spread 2 (0..2)"), HasSubstr("last ids spread 1 (2..3)"),
+                    HasSubstr("c2 2..3 (2 frames)")));
+}
+
+TEST(Precomputed, OpenPoseNumberedAndUnnumberedFilesTogether) {
+  testing::TempDir dir;
+  CopyOpenPose(dir);
+  fs::rename(dir.File("pose/c2_json/c2.0003.json"), dir.File("pose/c2_json/last.json"));
   EXPECT_THAT(ErrorOf([&] { DetectOn(FixtureOptions("openpose_json"), dir.path()); }),
-              AllOf(HasSubstr("camera 'c1' has 4 frames"), HasSubstr("camera 'c2' has 3")));
-  // And against the trial's frame count.
+              AllOf(HasSubstr("camera 'c2'"), HasSubstr("last.json has no frame number")));
+}
+
+TEST(Precomputed, TheTrialsFrameCountChecksTheEnd) {
   EXPECT_THAT(ErrorOf([&] { DetectOn(FixtureOptions("csv"), FixtureDir(), FixtureRig(), 5); }),
               HasSubstr("the detections have 4 frames"));
-  // CSV: a camera whose rows stop early.
+  EXPECT_THAT(ErrorOf([&] { DetectOn(FixtureOptions("csv"), FixtureDir(), FixtureRig(), 3); }),
+              AllOf(HasSubstr("has frame id 3"), HasSubstr("detections.csv"),
+                    HasSubstr("but the trial has 3 frames")));
+  EXPECT_EQ(DetectOn(FixtureOptions("openpose_json"), FixtureDir(), FixtureRig(), 4).num_frames(),
+            4);
+}
+
+TEST(Precomputed, CsvCamerasThatStopEarlyGetEmptyFrames) {
   testing::TempDir csv;
   testing::WriteFile(
       csv.File("d.csv"),
       "frame,camera,keypoint,u,v,confidence\n"
-      "0,c1,head,1,2,0.5\n1,c1,head,1,2,0.5\n0,c2,head,1,2,0.5\n0,c3,head,1,2,0.5\n");
+      "0,c1,head,1,2,0.5\n1,c1,head,3,4,0.5\n1,c2,head,5,6,0.5\n0,c3,head,7,8,0.5\n");
   PrecomputedOptions o = FixtureOptions("csv");
   o.path = "d.csv";
-  EXPECT_THAT(ErrorOf([&] { DetectOn(o, csv.path()); }),
-              AllOf(HasSubstr("camera 'c1' has 2 frames"), HasSubstr("camera 'c2' has 1")));
+  const Observations2D obs = DetectOn(o, csv.path());
+  ASSERT_EQ(obs.num_frames(), 2);
+  const int head = Fixture5().IndexOf("head");
+  EXPECT_DOUBLE_EQ(obs.at(1, 0, head).u, 3);
+  EXPECT_TRUE(obs.at(0, 1, head).IsMissing());  // c2 starts at frame 1: frame 0 stays 0-based
+  EXPECT_DOUBLE_EQ(obs.at(1, 1, head).u, 5);
+  EXPECT_DOUBLE_EQ(obs.at(0, 2, head).v, 8);
+  EXPECT_TRUE(obs.at(1, 2, head).IsMissing());
+}
+
+// MMPose video files, one per camera, with the given frame ids; keypoint j of
+// camera c at frame id k is at (Px(c, j, k), Py(c, j, k)), score 0.8. The
+// file order is the fixture's (neck, head, rwrist, lwrist, hip, nose).
+double Px(int c, int j, long long k) { return 50 + 100 * c + 10 * j + k; }
+double Py(int c, int j, long long k) { return 20 + 2 * k + j + 0.5 * c; }
+
+std::string MmposeVideo(int c, const std::vector<long long>& ids, int num_keypoints = 6) {
+  std::ostringstream s;
+  s << "[";
+  for (size_t i = 0; i < ids.size(); ++i) {
+    s << (i ? ", " : "") << "{\"frame_id\": " << ids[i] << ", \"instances\": [{\"keypoints\": [";
+    for (int j = 0; j < num_keypoints; ++j)
+      s << (j ? ", " : "") << "[" << Px(c, j, ids[i]) << ", " << Py(c, j, ids[i]) << "]";
+    s << "], \"keypoint_scores\": [";
+    for (int j = 0; j < num_keypoints; ++j) s << (j ? ", " : "") << 0.8;
+    s << "]}]}";
+  }
+  s << "]";
+  return s.str();
+}
+
+void WriteMmpose(const testing::TempDir& dir, const std::vector<std::vector<long long>>& ids,
+                 int num_keypoints = 6) {
+  for (int c = 0; c < 3; ++c)
+    testing::WriteFile(dir.File("c" + std::to_string(c + 1) + ".json"),
+                       MmposeVideo(c, ids[c], num_keypoints));
+}
+
+PrecomputedDetections DetectMmpose(const testing::TempDir& dir, int num_frames = 0,
+                                   const KeypointSet& set = Fixture5(),
+                                   PrecomputedOptions o = FixtureOptions("mmpose_json")) {
+  o.path = "{camera}.json";
+  DetectorInput in;
+  in.rig = &FixtureRig();
+  in.keypoints = &set;
+  in.source_path = dir.path();
+  in.num_frames = num_frames;
+  return PrecomputedDetector(o).DetectWithDetails(in);
+}
+
+TEST(Precomputed, MmposeFrameIdsShareOneAxisOverTheCameras) {
+  // c2's ids start at 4 while c1's and c3's start at 1 (the demos count from
+  // 1); c1 starts at 2 and skips 3, c3 stops at 5. Frame t is id t + 1 in
+  // every camera.
+  testing::TempDir dir;
+  WriteMmpose(dir, {{2, 4, 5, 6}, {4, 5, 6}, {1, 2, 3, 4, 5}});
+  const PrecomputedDetections d = DetectMmpose(dir);
+  const Observations2D& obs = d.observations;
+  ASSERT_EQ(obs.num_frames(), 6);
+  EXPECT_EQ(d.first_frame_id, 1);
+  const std::vector<std::string> file = FixtureOptions("mmpose_json").file_keypoints;
+  const std::set<std::pair<int, long long>> absent = {{0, 1}, {0, 3}, {1, 1},
+                                                      {1, 2}, {1, 3}, {2, 6}};
+  for (int t = 0; t < 6; ++t)
+    for (int c = 0; c < 3; ++c)
+      for (int j = 0; j < 5; ++j) {
+        SCOPED_TRACE(::testing::Message() << "t " << t << " c " << c << " j " << j);
+        const long long id = t + 1;
+        const Detection2D& x = obs.at(t, c, j);
+        if (absent.count({c, id})) {
+          EXPECT_TRUE(x.IsMissing());
+          continue;
+        }
+        const int f = static_cast<int>(std::find(file.begin(), file.end(), Fixture5().Name(j)) -
+                                       file.begin());
+        EXPECT_DOUBLE_EQ(x.u, Px(c, f, id));
+        EXPECT_DOUBLE_EQ(x.v, Py(c, f, id));
+        EXPECT_DOUBLE_EQ(x.confidence, 0.8);
+      }
+  ASSERT_EQ(d.cameras.size(), 3u);
+  EXPECT_EQ(d.cameras[1].first_id, 4);
+  EXPECT_EQ(d.cameras[1].last_id, 6);
+  EXPECT_EQ(d.cameras[0].frames_read, 4);
+  ASSERT_EQ(d.notes.size(), 1u);  // no zero-coordinate line for MMPose
+  EXPECT_THAT(d.notes[0],
+              AllOf(HasSubstr("frame 0 is id 1"), HasSubstr("first ids spread 3 (1..4)"),
+                    HasSubstr("last ids spread 1 (5..6)"),
+                    HasSubstr("c1 2..6 (4 frames), c2 4..6 (3 frames), c3 1..5 (5 frames)")));
+  // The trial's frame count checks the end.
+  EXPECT_EQ(DetectMmpose(dir, 6).observations.num_frames(), 6);
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir, 5); }),
+              AllOf(HasSubstr("camera 'c1' has frame id 6"), HasSubstr("c1.json"),
+                    HasSubstr("frame 0 is id 1"), HasSubstr("the trial has 5 frames")));
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir, 7); }), HasSubstr("the detections have 6 frames"));
+}
+
+TEST(Precomputed, MmposeFrameIdsThatRepeatOrGoBackAreErrors) {
+  testing::TempDir dir;
+  WriteMmpose(dir, {{1, 2, 3}, {1, 2, 2, 3}, {1, 2, 3}});
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }),
+              AllOf(HasSubstr("c2.json: frame entry 2: frame_id 2 repeats the previous entry's")));
+  WriteMmpose(dir, {{1, 2, 3}, {1, 2, 3}, {1, 3, 2}});
+  EXPECT_THAT(
+      ErrorOf([&] { DetectMmpose(dir); }),
+      HasSubstr("c3.json: frame entry 2: frame_id 2 is smaller than the previous entry's 3"));
+  // An entry without frame_id among entries with one.
+  WriteMmpose(dir, {{1, 2, 3}, {1, 2, 3}, {1, 2, 3}});
+  testing::WriteFile(dir.File("c1.json"),
+                     "[{\"frame_id\": 1, \"instances\": []}, {\"instances\": []}]");
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }),
+              AllOf(HasSubstr("c1.json: frame entry 1 has no frame_id but entry 0 has one")));
+  testing::WriteFile(dir.File("c1.json"), "[]");
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }), HasSubstr("c1.json: no frames"));
+}
+
+TEST(Precomputed, AnAbsurdFrameIdIsAnErrorNotAnAllocation) {
+  testing::TempDir dir;
+  WriteMmpose(dir, {{1, 2}, {1, 2}, {1, 2000000000}});
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }),
+              AllOf(HasSubstr("camera 'c3' has frame id 2000000000"), HasSubstr("frames at most")));
 }
 
 TEST(Precomputed, BadCsvRows) {
@@ -290,6 +466,112 @@ TEST(Precomputed, OptionsAreChecked) {
   EXPECT_EQ(PrecomputedLayout("body_25b").size(), 25u);
   EXPECT_EQ(PrecomputedLayout("coco_17").size(), 17u);
   EXPECT_EQ(PrecomputedLayout("hand_21"), KeypointSet::Builtin("hand_21").names());
+  EXPECT_EQ(PrecomputedLayout("coco_wholebody_133").size(), 133u);
+  EXPECT_EQ(PrecomputedLayout("halpe_136")[115], "right_hand_root");
+  o = PrecomputedOptions();
+  o.hand_side = "both";
+  EXPECT_THAT(ErrorOf([&] { o.Check(); }), HasSubstr("hand_side"));
+}
+
+// One OpenPose file per camera and frame, one person; point j of camera c in
+// frame t at (Px(c, j, t), Py(c, j, t)), confidence 0.7, except `points`.
+void WriteOpenPose(const testing::TempDir& dir, int frames,
+                   const std::map<std::tuple<int, int, int>, std::string>& points) {
+  for (int c = 0; c < 3; ++c) {
+    const std::string cam = "c" + std::to_string(c + 1);
+    fs::create_directories(dir.File(cam));
+    for (int t = 0; t < frames; ++t) {
+      std::ostringstream s;
+      s << "{\"people\": [{\"pose_keypoints_2d\": [";
+      for (int j = 0; j < 6; ++j) {
+        const auto it = points.find({c, t, j});
+        s << (j ? ", " : "");
+        if (it != points.end())
+          s << it->second;
+        else
+          s << Px(c, j, t) << ", " << Py(c, j, t) << ", 0.7";
+      }
+      s << "]}]}";
+      testing::WriteFile(
+          dir.File(cam + "/" + cam + "_00000000000" + std::to_string(t) + "_keypoints.json"),
+          s.str());
+    }
+  }
+}
+
+TEST(Precomputed, OpenPosePointsWithOneZeroCoordinateAreMissing) {
+  // File order neck, head, rwrist, lwrist, hip, nose: j = 1 is head, 3 lwrist.
+  testing::TempDir dir;
+  WriteOpenPose(dir, 2,
+                {{{0, 0, 1}, "0, 123.5, 0.8"},
+                 {{0, 1, 3}, "66, 0, 0.5"},
+                 {{2, 1, 1}, "0, 0, 0"},
+                 {{1, 0, 3}, "0.25, 40, 0.6"}});
+  PrecomputedOptions o = FixtureOptions("openpose_json");
+  o.path = "{camera}";
+  DetectorInput in;
+  in.rig = &FixtureRig();
+  in.keypoints = &Fixture5();
+  in.source_path = dir.path();
+  const PrecomputedDetections d = PrecomputedDetector(o).DetectWithDetails(in);
+  const Observations2D& obs = d.observations;
+  const int head = Fixture5().IndexOf("head"), lwrist = Fixture5().IndexOf("lwrist");
+  EXPECT_TRUE(obs.at(0, 0, head).IsMissing());
+  EXPECT_EQ(obs.at(0, 0, head).confidence, 0);
+  EXPECT_TRUE(obs.at(1, 0, lwrist).IsMissing());
+  EXPECT_TRUE(obs.at(1, 2, head).IsMissing());
+  // Near zero is not zero; the other points are as written.
+  EXPECT_DOUBLE_EQ(obs.at(0, 1, lwrist).u, 0.25);
+  EXPECT_DOUBLE_EQ(obs.at(1, 0, head).u, Px(0, 1, 1));
+  EXPECT_DOUBLE_EQ(obs.at(0, 0, lwrist).confidence, 0.7);
+  ASSERT_EQ(d.cameras.size(), 3u);
+  EXPECT_EQ(d.cameras[0].zero_coordinate_points, 2);
+  EXPECT_EQ(d.cameras[1].zero_coordinate_points, 0);
+  EXPECT_EQ(d.cameras[2].zero_coordinate_points, 0);  // (0, 0, 0): ordinary missing point
+  ASSERT_EQ(d.notes.size(), 2u);
+  EXPECT_THAT(d.notes[1], AllOf(HasSubstr("x = 0 or y = 0"), HasSubstr("c1 2, c2 0, c3 0")));
+}
+
+// A person of 133 (or 136) keypoints in each camera's MMPose file: keypoint j
+// of camera c at frame id k at (Px(c, j, k), Py(c, j, k)).
+TEST(Precomputed, WholeBodyMmposeFilesLoadWithTheBuiltInNames) {
+  testing::TempDir dir;
+  WriteMmpose(dir, {{0, 1}, {0, 1}, {0, 1}}, 133);
+  PrecomputedOptions o = FixtureOptions("mmpose_json");
+  o.file_keypoints.clear();
+  // The experiment's set is the whole-body set itself (layout "").
+  const KeypointSet& wb = KeypointSet::Builtin("coco_wholebody_133");
+  const Observations2D all = DetectMmpose(dir, 0, wb, o).observations;
+  ASSERT_EQ(all.num_keypoints(), 133);
+  EXPECT_DOUBLE_EQ(all.at(1, 2, 91).u, Px(2, 91, 1));
+  EXPECT_DOUBLE_EQ(all.at(1, 2, 132).v, Py(2, 132, 1));
+  // layout: coco_wholebody_133 feeds hand_21 from the right hand (112..132)
+  // or, with hand_side: left, the left one (91..111).
+  o.layout = "coco_wholebody_133";
+  const KeypointSet& hand = KeypointSet::Builtin("hand_21");
+  const Observations2D right = DetectMmpose(dir, 0, hand, o).observations;
+  for (int j = 0; j < 21; ++j) EXPECT_DOUBLE_EQ(right.at(1, 0, j).u, Px(0, 112 + j, 1)) << j;
+  o.hand_side = "left";
+  const Observations2D left = DetectMmpose(dir, 0, hand, o).observations;
+  for (int j = 0; j < 21; ++j) EXPECT_DOUBLE_EQ(left.at(0, 1, j).u, Px(1, 91 + j, 0)) << j;
+  // arm_hand_28: the hand from the file, the 7 arm markers are not in it.
+  o.hand_side = "right";
+  const KeypointSet& arm_hand = KeypointSet::ArmHand28();
+  EXPECT_THAT(
+      ErrorOf([&] { DetectMmpose(dir, 0, arm_hand, o); }),
+      AllOf(HasSubstr("sternum, clavicle, shoulder"), HasSubstr("allow_missing_keypoints")));
+  o.allow_missing_keypoints = true;
+  const Observations2D ah = DetectMmpose(dir, 0, arm_hand, o).observations;
+  EXPECT_TRUE(ah.at(0, 0, arm_hand.IndexOf("shoulder")).IsMissing());
+  EXPECT_DOUBLE_EQ(ah.at(0, 0, arm_hand.IndexOf("wrist")).u, Px(0, 112, 0));
+  EXPECT_DOUBLE_EQ(ah.at(0, 0, arm_hand.IndexOf("little_tip")).u, Px(0, 132, 0));
+  // Halpe: the right hand is 115..135; a 133-keypoint file is the wrong size.
+  o.layout = "halpe_136";
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir, 0, hand, o); }),
+              HasSubstr("keypoints has 133 keypoints, expected 136 (layout halpe_136)"));
+  WriteMmpose(dir, {{0, 1}, {0, 1}, {0, 1}}, 136);
+  const Observations2D halpe = DetectMmpose(dir, 0, hand, o).observations;
+  EXPECT_DOUBLE_EQ(halpe.at(1, 1, 0).u, Px(1, 115, 1));
 }
 
 TEST(PersonSelection, EpipolarDistanceIsZeroForTheSamePointAndGrowsOffIt) {
@@ -380,6 +662,34 @@ TEST(Precomputed, Pose2SimDemoPicksThePersonTheOtherViewsSee) {
   std::cout << "Pose2Sim demo: highest_confidence differs from cross_view in " << differ
             << " of 200 cam01/cam02 frames\n";
   EXPECT_GE(differ, 1);
+}
+
+TEST(Precomputed, Pose2SimDemoDropsTheNosePointsAtXZero) {
+  // cam01 files 4-8 and 15 put the subject's Nose at x = 0 with confidence
+  // 0.65-0.69; triangulated, it lands 2.2 m from the body.
+  const std::string shared = testing::SharedDataDir();
+  if (shared.empty()) GTEST_SKIP() << "../shared/data is absent";
+  const std::string demo = shared + "/pose2sim_demo";
+  const Rig rig = DemoRig(demo);
+  const KeypointSet body("body_25b", PrecomputedLayout("body_25b"), {});
+  PrecomputedOptions o;
+  o.path = "pose/{camera}_json";
+  o.layout = "body_25b";
+  DetectorInput in;
+  in.rig = &rig;
+  in.keypoints = &body;
+  in.source_path = demo;
+  in.fps_hz = 60;
+  const PrecomputedDetections d = PrecomputedDetector(o).DetectWithDetails(in);
+  ASSERT_EQ(d.cameras.size(), 4u);
+  EXPECT_EQ(d.cameras[0].zero_coordinate_points, 6);
+  for (int c = 1; c < 4; ++c) EXPECT_EQ(d.cameras[c].zero_coordinate_points, 0);
+  EXPECT_EQ(d.first_frame_id, 0);
+  const int nose = body.IndexOf("Nose");
+  for (int t : {4, 5, 6, 7, 8, 15}) EXPECT_TRUE(d.observations.at(t, 0, nose).IsMissing()) << t;
+  for (const Detection2D& x : d.observations.data())
+    EXPECT_TRUE(x.IsMissing() || (x.u != 0 && x.v != 0));
+  EXPECT_THAT(d.notes[1], HasSubstr("cam01 6, cam02 0, cam03 0, cam04 0"));
 }
 
 }  // namespace
