@@ -30,7 +30,9 @@ void AddVersionCommand(CLI::App& app, Action* action) {
 
 void AddListCommand(CLI::App& app, Action* action) {
   CLI::App* cmd = app.add_subcommand(
-      "list", "List every registered detector and method with its options and defaults");
+      "list",
+      "List every registered detector and method with its options and defaults, and the "
+      "built-in keypoint sets");
   cmd->callback([action] {
     *action = [] { PrintPluginList(MakeBuiltinPlugins(), std::cout); };
   });

@@ -2,6 +2,7 @@
 
 #include <iomanip>
 
+#include "core/keypoint_set.h"
 #include "core/rig_io.h"
 #include "core/version.h"
 
@@ -39,6 +40,7 @@ void PrintPluginList(const Plugins& plugins, std::ostream& out) {
   PrintFamily(plugins.detectors, "Detectors", out);
   out << "\n";
   PrintFamily(plugins.methods, "Methods", out);
+  out << "\nKeypoint sets (built in; data.keypoints: NAME):\n" << KeypointSet::DescribeBuiltins();
 }
 
 void RigShow(const std::string& path, const std::string& format, std::ostream& out) {

@@ -50,6 +50,10 @@ TEST(Cli, ListShowsBothPluginFamilies) {
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("Detectors:"));
   EXPECT_THAT(r.out, HasSubstr("Methods:"));
+  EXPECT_THAT(r.out, HasSubstr("Keypoint sets"));
+  for (const char* set : {"arm_hand_28 (28 keypoints)", "hand_21 (21 keypoints)",
+                          "coco_wholebody_133 (133 keypoints)", "halpe_136 (136 keypoints)"})
+    EXPECT_THAT(r.out, HasSubstr(set));
 }
 
 TEST(Cli, HelpListsSubcommands) {
