@@ -7,6 +7,8 @@
 #include <glog/logging.h>
 #include <unistd.h>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -542,13 +545,26 @@ Camera ParseCvCamera(const cv::FileNode& node, const std::string& where) {
     return Eigen::Vector3d(v[0], v[1], v[2]);
   };
   const Eigen::Vector3d r = vec3("rvec", "Rodrigues rotation of cam_from_world, radians");
-  const Eigen::Vector3d t = vec3("tvec", "translation of cam_from_world, metres");
+  const Eigen::Vector3d t =
+      vec3("tvec", "translation of cam_from_world, in `units` (metres by default)");
   return MakeCamera(where, name, width, height, lens_name, std::move(intrinsics), r, t);
 }
 
-Rig ParseCvRig(const cv::FileStorage& storage, const std::string& path);
+Rig ParseCvRig(const cv::FileStorage& storage, const std::string& path, std::string* units);
 
-Rig ReadOpenCvRig(const std::string& path) {
+// The YAML file's top-level `units` ("" when absent).
+std::string CvUnits(const cv::FileStorage& storage, const std::string& path) {
+  const cv::FileNode node = storage["units"];
+  if (node.empty() || node.isNone()) return "";
+  const std::vector<std::string> allowed = {"m", "cm", "mm"};
+  const std::string value = node.isString() ? static_cast<std::string>(node) : "";
+  if (std::find(allowed.begin(), allowed.end(), value) == allowed.end())
+    HB_THROW(path, ": units: ", node.isString() ? "'" + value + "'" : "a " + CvTypeName(node),
+             ": expected m, cm or mm (the unit of every camera's tvec)");
+  return value;
+}
+
+Rig ReadOpenCvRig(const std::string& path, std::string* units) {
   const std::string text = ReadTextFile(path);
   if (text.rfind("%YAML", 0) != 0)
     HB_THROW(path, ": not an OpenCV FileStorage YAML file: it must start with \"%YAML:1.0\"");
@@ -564,14 +580,15 @@ Rig ReadOpenCvRig(const std::string& path) {
   if (!storage.root().isMap())
     HB_THROW(path, ": expected a YAML map with key 'cameras', got a ", CvTypeName(storage.root()));
   try {
-    return ParseCvRig(storage, path);
+    return ParseCvRig(storage, path, units);
   } catch (const cv::Exception& e) {
     // OpenCV asserts on misuse of a node; that is bad input here.
     HB_THROW(path, ": malformed rig YAML (OpenCV: ", e.err, ")");
   }
 }
 
-Rig ParseCvRig(const cv::FileStorage& storage, const std::string& path) {
+Rig ParseCvRig(const cv::FileStorage& storage, const std::string& path, std::string* units) {
+  *units = CvUnits(storage, path);
   const cv::FileNode cameras = storage["cameras"];
   if (cameras.empty() || cameras.isNone())
     HB_THROW(path, ": missing key 'cameras' (a sequence of camera maps)");
@@ -662,12 +679,57 @@ RigFormat DetectRigFormat(const std::string& path) {
            Join(RigFormatNames(), ", "));
 }
 
-Rig ReadRig(const std::string& path, RigFormat format) {
+std::vector<std::string> RigUnitNames() { return {"auto", "m", "cm", "mm"}; }
+
+double MetresPerRigUnit(const std::string& units) {
+  if (units == "m") return 1;
+  if (units == "cm") return 0.01;
+  if (units == "mm") return 0.001;
+  HB_THROW(UnknownNameMessage("rig unit", units, {"m", "cm", "mm"}));
+}
+
+namespace {
+
+// The rig with every translation (and so every camera centre) multiplied by
+// `factor`; rotations and intrinsics unchanged.
+Rig ScaleTranslations(const Rig& rig, double factor) {
+  std::vector<Camera> cameras;
+  for (const Camera& c : rig.cameras())
+    cameras.emplace_back(c.name(), c.width(), c.height(), c.lens(), c.intrinsics(),
+                         RigidTransform(c.cam_from_world().r(), factor * c.cam_from_world().t()));
+  return Rig(std::move(cameras));
+}
+
+// `rig` as read from `path` (whose own `units_key` said `file_units`, "" =
+// nothing), in metres, given the caller's `units`.
+Rig InMetres(const Rig& rig, const std::string& path, const std::string& units_key,
+             const std::string& file_units, const std::string& units) {
+  if (units != "auto" && !file_units.empty() && units != file_units)
+    HB_THROW(path, ": ", units_key, " = ", file_units, " but the rig was read with units ", units,
+             " (data.rig_units or --units): remove one of them or make them agree");
+  const std::string unit = units != "auto" ? units : file_units.empty() ? "m" : file_units;
+  return unit == "m" ? rig : ScaleTranslations(rig, MetresPerRigUnit(unit));
+}
+
+}  // namespace
+
+Rig ReadRig(const std::string& path, RigFormat format, const std::string& units) {
+  const std::vector<std::string> unit_names = RigUnitNames();
+  if (std::find(unit_names.begin(), unit_names.end(), units) == unit_names.end())
+    HB_THROW(path, ": ", UnknownNameMessage("rig units", units, unit_names));
   if (format == RigFormat::kAuto) format = DetectRigFormat(path);
+  std::string file_units;
   switch (format) {
-    case RigFormat::kMrcal: return ReadMrcalRig(path);
-    case RigFormat::kToml: return rig_internal::ParseTomlRig(ReadTextFile(path), path);
-    case RigFormat::kOpenCvYaml: return ReadOpenCvRig(path);
+    case RigFormat::kMrcal:
+      return InMetres(ReadMrcalRig(path), path, "", "", units);
+    case RigFormat::kToml: {
+      const Rig rig = rig_internal::ParseTomlRig(ReadTextFile(path), path, &file_units);
+      return InMetres(rig, path, "[metadata].units", file_units, units);
+    }
+    case RigFormat::kOpenCvYaml: {
+      const Rig rig = ReadOpenCvRig(path, &file_units);
+      return InMetres(rig, path, "units", file_units, units);
+    }
     case RigFormat::kAuto: break;
   }
   HB_CHECK(false, "unreachable");
@@ -744,6 +806,198 @@ std::string DescribeRig(const Rig& rig) {
     }
   }
   return os.str();
+}
+
+// ---------------------------------------------------------------------------
+// Plausibility (docs/rig_formats.md, "Plausibility checks")
+// ---------------------------------------------------------------------------
+
+namespace {
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(digits) << v;
+  return os.str();
+}
+
+std::string PointText(const Eigen::Vector3d& p) {
+  return "(" + Fixed(p.x(), 3) + ", " + Fixed(p.y(), 3) + ", " + Fixed(p.z(), 3) + ")";
+}
+
+// The optical (+z) axis of a camera in world.
+Eigen::Vector3d ViewDirection(const Camera& c) {
+  return c.cam_from_world().R().transpose() * Eigen::Vector3d::UnitZ();
+}
+
+void CheckSpread(const Rig& rig, const std::string& source, std::vector<RigFinding>* out) {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Camera& c : rig.cameras()) centroid += c.CenterInWorld() / rig.size();
+  size_t farthest = 0, num_far = 0;
+  double max_d = 0, min_d = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < rig.size(); ++i) {
+    const double d = (rig[i].CenterInWorld() - centroid).norm();
+    min_d = std::min(min_d, d);
+    num_far += d > kMaxCameraSpreadM ? 1 : 0;
+    if (d > max_d) {
+      max_d = d;
+      farthest = i;
+    }
+  }
+  if (!(max_d > kMaxCameraSpreadM)) return;
+  out->push_back(
+      {RigFindingSeverity::kError, "units",
+       StrCat(source, ": camera '", rig[farthest].name(), "' is ", Fixed(max_d, 1),
+              " m from the centroid of the ", rig.size(), " camera centres (", num_far,
+              num_far == 1 ? " camera is" : " cameras are", " more than ", kMaxCameraSpreadM,
+              " m from it, the closest ", Fixed(min_d, 1),
+              " m): implausible for a human-scale capture. The translations "
+              "are probably not metres: if they are millimetres give units: mm (centimetres: "
+              "units: cm) - [metadata] units = \"mm\" in a .toml, units: mm in an OpenCV .yml, "
+              "data.rig_units: mm in an experiment, --units mm for handbench rig")});
+}
+
+void CheckSamePoses(const Rig& rig, const std::string& source, std::vector<RigFinding>* out) {
+  for (size_t i = 0; i < rig.size(); ++i) {
+    for (size_t j = i + 1; j < rig.size(); ++j) {
+      const Camera &a = rig[i], &b = rig[j];
+      const double baseline = (a.CenterInWorld() - b.CenterInWorld()).norm();
+      if (!(baseline < kSamePoseM)) continue;
+      const Eigen::Matrix3d relative = a.cam_from_world().R() * b.cam_from_world().R().transpose();
+      const double angle_deg = Eigen::AngleAxisd(relative).angle() * 180 / M_PI;
+      const std::string pair = StrCat(source, ": cameras '", a.name(), "' and '", b.name(), "'");
+      if (angle_deg < kSamePoseDeg) {
+        const bool same_intrinsics = a.lens() == b.lens() && a.intrinsics() == b.intrinsics() &&
+                                     a.width() == b.width() && a.height() == b.height();
+        out->push_back(
+            {RigFindingSeverity::kError, "same_pose",
+             StrCat(pair, " have the same pose (centres ", Fixed(baseline, 4),
+                    " m apart, orientations ", Fixed(angle_deg, 3), " deg apart",
+                    same_intrinsics ? ", and the same lens model, image size and intrinsics" : "",
+                    "): two cameras cannot be in one place. One camera's calibration was "
+                    "probably copied to the other, or the calibration did not solve for it; fix "
+                    "the rig file or leave the camera out")});
+      } else {
+        out->push_back(
+            {RigFindingSeverity::kWarning, "same_pose",
+             StrCat(pair, " share a centre (", Fixed(baseline, 4), " m apart, orientations ",
+                    Fixed(angle_deg, 1),
+                    " deg apart): a zero baseline, nothing can be triangulated from this pair")});
+      }
+    }
+  }
+}
+
+// Whether `p` is in front of the camera and its pinhole projection (fx, fy,
+// cx, cy) lies within the image enlarged by half its size on every side
+// (lenient, for lens distortion). Lens models without that core: in front.
+bool LooksAt(const Camera& cam, const Eigen::Vector3d& p, std::string* why = nullptr) {
+  const Eigen::Vector3d q = cam.cam_from_world() * p;
+  if (!(q.z() > 0)) {
+    if (why) *why = StrCat("is behind it (depth ", Fixed(q.z(), 3), " m)");
+    return false;
+  }
+  if (!cam.lens().HasCore()) return true;
+  const std::vector<double>& in = cam.intrinsics();
+  const double u = in[0] * q.x() / q.z() + in[2], v = in[1] * q.y() / q.z() + in[3];
+  const double w = cam.width(), h = cam.height();
+  if (u >= -0.5 * w && u <= 1.5 * w && v >= -0.5 * h && v <= 1.5 * h) return true;
+  if (why)
+    *why = StrCat("is outside its view (it projects to pixel (", Fixed(u, 0), ", ", Fixed(v, 0),
+                  ") of its ", cam.width(), "x", cam.height(), " image)");
+  return false;
+}
+
+// Points where cameras' views may overlap: the least-squares intersection of
+// all optical axes (when they are not all nearly parallel) and, per pair, the
+// middle of the shortest segment between the two axes when it lies in front
+// of both, and the point two baselines ahead of the pair's midpoint along
+// their mean viewing direction when they face the same way.
+std::vector<Eigen::Vector3d> CommonRegionCandidates(const Rig& rig) {
+  std::vector<Eigen::Vector3d> out;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const Camera& c : rig.cameras()) {
+    const Eigen::Vector3d d = ViewDirection(c);
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - d * d.transpose();
+    A += P;
+    b += P * c.CenterInWorld();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
+  if (eig.eigenvalues()[0] > 1e-3 * rig.size()) out.push_back(A.ldlt().solve(b));
+  for (size_t i = 0; i < rig.size(); ++i) {
+    for (size_t j = i + 1; j < rig.size(); ++j) {
+      const Eigen::Vector3d ci = rig[i].CenterInWorld(), cj = rig[j].CenterInWorld();
+      const Eigen::Vector3d di = ViewDirection(rig[i]), dj = ViewDirection(rig[j]);
+      const Eigen::Vector3d w0 = ci - cj;
+      const double cos = di.dot(dj), denom = 1 - cos * cos;
+      if (denom > 1e-6) {
+        const double s = (cos * dj.dot(w0) - di.dot(w0)) / denom;
+        const double t = (dj.dot(w0) - cos * di.dot(w0)) / denom;
+        if (s > 0 && t > 0) out.push_back(0.5 * (ci + s * di + cj + t * dj));
+      }
+      const double baseline = w0.norm();
+      if (cos > 0 && baseline > 0)
+        out.push_back(0.5 * (ci + cj) + 2 * baseline * (di + dj).normalized());
+    }
+  }
+  return out;
+}
+
+void CheckCommonRegion(const Rig& rig, const std::string& source, std::vector<RigFinding>* out) {
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  size_t best_count = 0;
+  for (const Eigen::Vector3d& p : CommonRegionCandidates(rig)) {
+    size_t count = 0;
+    for (const Camera& c : rig.cameras()) count += LooksAt(c, p) ? 1 : 0;
+    if (count > best_count) {
+      best_count = count;
+      best = p;
+    }
+  }
+  if (best_count < 2) {
+    std::vector<std::string> axes;
+    for (const Camera& c : rig.cameras())
+      axes.push_back(StrCat(c.name(), " at ", PointText(c.CenterInWorld()), " looking along ",
+                            PointText(ViewDirection(c))));
+    out->push_back(
+        {RigFindingSeverity::kError, "common_region",
+         StrCat(source,
+                ": no two cameras look at a common region (for no pair do the optical "
+                "axes meet, or run side by side, in front of both cameras and within both "
+                "views): ",
+                Join(axes, "; "),
+                ". Check that rotation and translation are "
+                "cam_from_world (world to camera), not the cameras' poses in the world")});
+    return;
+  }
+  for (const Camera& c : rig.cameras()) {
+    std::string why;
+    if (LooksAt(c, best, &why)) continue;
+    out->push_back({RigFindingSeverity::kWarning, "common_region",
+                    StrCat(source, ": camera '", c.name(),
+                           "' does not look at the region the other cameras look at: the point ",
+                           PointText(best), " m, seen by ", best_count, " of the ", rig.size(),
+                           " cameras, ", why)});
+  }
+}
+
+}  // namespace
+
+std::vector<RigFinding> CheckRigPlausible(const Rig& rig, const std::string& source) {
+  std::vector<RigFinding> findings;
+  if (rig.size() < 2) return findings;
+  CheckSpread(rig, source, &findings);
+  CheckSamePoses(rig, source, &findings);
+  CheckCommonRegion(rig, source, &findings);
+  return findings;
+}
+
+std::vector<std::string> RequirePlausibleRig(const Rig& rig, const std::string& source) {
+  std::vector<std::string> errors, warnings;
+  for (const RigFinding& f : CheckRigPlausible(rig, source))
+    (f.severity == RigFindingSeverity::kError ? errors : warnings).push_back(f.message);
+  if (!errors.empty()) HB_THROW(Join(errors, "; "));
+  return warnings;
 }
 
 }  // namespace hb

@@ -123,7 +123,8 @@ Camera ParseCamera(const std::string& key, const toml::table& table, const std::
   const std::vector<double> r = Numbers(table.get("rotation"), where + ".rotation", {3},
                                         "Rodrigues vector of cam_from_world, radians");
   const std::vector<double> t = Numbers(table.get("translation"), where + ".translation", {3},
-                                        "translation of cam_from_world, metres");
+                                        "translation of cam_from_world, in [metadata].units "
+                                        "(metres by default)");
 
   std::vector<double> intrinsics = {K[0][0], K[1][1], K[0][2], K[1][2]};
   intrinsics.insert(intrinsics.end(), dist.begin(), dist.end());
@@ -137,9 +138,23 @@ Camera ParseCamera(const std::string& key, const toml::table& table, const std::
   }
 }
 
+// [metadata].units: "m", "cm" or "mm" ("" when absent).
+std::string MetadataUnits(const toml::table& root, const std::string& source) {
+  const toml::table* metadata = root["metadata"].as_table();
+  const toml::node* node = metadata ? metadata->get("units") : nullptr;
+  if (!node) return "";
+  const auto* s = node->as_string();
+  const std::vector<std::string> allowed = {"m", "cm", "mm"};
+  if (!s || std::find(allowed.begin(), allowed.end(), s->get()) == allowed.end())
+    HB_THROW(source, ":", node->source().begin.line,
+             ": [metadata].units = ", s ? "\"" + s->get() + "\"" : "a " + TypeName(*node),
+             ": expected \"m\", \"cm\" or \"mm\" (the unit of every camera's translation)");
+  return s->get();
+}
+
 }  // namespace
 
-Rig ParseTomlRig(std::string_view text, const std::string& source) {
+Rig ParseTomlRig(std::string_view text, const std::string& source, std::string* units) {
   toml::table root;
   try {
     root = toml::parse(text, std::string_view(source));
@@ -148,6 +163,9 @@ Rig ParseTomlRig(std::string_view text, const std::string& source) {
              ": TOML syntax error: ", e.description());
   }
 
+  const std::string file_units = MetadataUnits(root, source);
+  if (units) *units = file_units;
+
   // Cameras are the top-level tables other than [metadata], in file order
   // (toml++ keeps keys sorted; Pose2Sim reads them in file order).
   std::vector<std::pair<toml::source_index, Camera>> cameras;
@@ -155,6 +173,11 @@ Rig ParseTomlRig(std::string_view text, const std::string& source) {
     const std::string key(k.str());
     if (key == "metadata") continue;
     const toml::table* table = v.as_table();
+    if (!table && key == "units")
+      HB_THROW(source, ":", v.source().begin.line,
+               ": top-level key 'units': write it in the "
+               "[metadata] table (units = \"mm\" under [metadata]), where anipose and Pose2Sim "
+               "ignore it; at the top level they would take it for a camera");
     if (!table)
       HB_THROW(source, ": top-level key '", key, "' is a ", TypeName(v),
                "; expected a camera table [", key, "] (or [metadata])");

@@ -14,11 +14,13 @@ namespace hb::rig_internal {
 
 // anipose / Pose2Sim calibration.toml text -> rig. `source` names the file in
 // error messages ("calibration.toml: [cam_2].matrix[1][1]: ..."). Cameras are
-// every top-level table except [metadata], in file order. Throws hb::Error for
-// syntax errors (with line:column), missing keys, wrong types, non-finite
-// numbers, unsupported distortion counts, fisheye = true, invalid cameras and
-// an empty rig.
-Rig ParseTomlRig(std::string_view text, const std::string& source);
+// every top-level table except [metadata], in file order. Translations are
+// returned as written; `units` (when not null) receives [metadata].units ("m",
+// "cm" or "mm"; "" when the file has none). Throws hb::Error for syntax errors
+// (with line:column), missing keys, wrong types, non-finite numbers,
+// unsupported distortion counts, fisheye = true, an unknown units value,
+// invalid cameras and an empty rig.
+Rig ParseTomlRig(std::string_view text, const std::string& source, std::string* units = nullptr);
 
 // Rig -> calibration.toml text that anipose and Pose2Sim read: [cam_N] tables
 // (N from 1, zero-padded so that sorted keys keep the rig order) with name,

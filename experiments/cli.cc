@@ -57,7 +57,12 @@ void AddRigCommands(CLI::App& app, Action* action) {
   show->add_option("FILE", *show_file, "rig file (.cameramodel, directory of them, .toml, .yml)")
       ->required();
   show->add_option("--format", *show_format, "rig format: " + formats)->capture_default_str();
-  show->callback([=] { *action = [=] { RigShow(*show_file, *show_format, std::cout); }; });
+  const std::string units_help = "unit of the file's translations: " + Join(RigUnitNames(), ", ") +
+                                 " (auto = the file's own units key, else metres)";
+  auto show_units = std::make_shared<std::string>("auto");
+  show->add_option("--units", *show_units, units_help)->capture_default_str();
+  show->callback(
+      [=] { *action = [=] { RigShow(*show_file, *show_format, std::cout, *show_units); }; });
 
   auto in = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
@@ -68,8 +73,12 @@ void AddRigCommands(CLI::App& app, Action* action) {
   convert->add_option("OUT", *out, "output rig file (format from its extension)")->required();
   convert->add_option("--from", *in_format, "input format: " + formats)->capture_default_str();
   convert->add_option("--to", *out_format, "output format: " + formats)->capture_default_str();
-  convert->callback(
-      [=] { *action = [=] { RigConvert(*in, *in_format, *out, *out_format, std::cout); }; });
+  auto convert_units = std::make_shared<std::string>("auto");
+  convert->add_option("--units", *convert_units, units_help + "; OUT is in metres")
+      ->capture_default_str();
+  convert->callback([=] {
+    *action = [=] { RigConvert(*in, *in_format, *out, *out_format, std::cout, *convert_units); };
+  });
 }
 
 void AddModelCommands(CLI::App& app, Action* action) {

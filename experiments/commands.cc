@@ -41,18 +41,32 @@ void PrintPluginList(const Plugins& plugins, std::ostream& out) {
   PrintFamily(plugins.methods, "Methods", out);
 }
 
-void RigShow(const std::string& path, const std::string& format, std::ostream& out) {
-  const Rig rig = ReadRig(path, RigFormatFromName(format));
+namespace {
+
+void PrintRigFindings(const Rig& rig, const std::string& path, std::ostream& out) {
+  for (const RigFinding& f : CheckRigPlausible(rig, path))
+    out << "warning: " << f.message
+        << (f.severity == RigFindingSeverity::kError ? " (an experiment stops on this)" : "")
+        << "\n";
+}
+
+}  // namespace
+
+void RigShow(const std::string& path, const std::string& format, std::ostream& out,
+             const std::string& units) {
+  const Rig rig = ReadRig(path, RigFormatFromName(format), units);
   out << path << ": " << rig.size() << " camera" << (rig.size() == 1 ? "" : "s") << "\n";
   out << DescribeRig(rig);
+  PrintRigFindings(rig, path, out);
 }
 
 void RigConvert(const std::string& in, const std::string& in_format, const std::string& out,
-                const std::string& out_format, std::ostream& log) {
-  const Rig rig = ReadRig(in, RigFormatFromName(in_format));
+                const std::string& out_format, std::ostream& log, const std::string& units) {
+  const Rig rig = ReadRig(in, RigFormatFromName(in_format), units);
+  PrintRigFindings(rig, in, log);
   WriteRig(rig, out, RigFormatFromName(out_format));
   log << "wrote " << rig.size() << " camera" << (rig.size() == 1 ? "" : "s") << " to " << out
-      << "\n";
+      << (units == "auto" ? "" : " (translations in metres)") << "\n";
 }
 
 }  // namespace hb

@@ -63,6 +63,11 @@ const OptionFields<DataOptions>& DataOptions::Fields() {
                 "recordings: trial directories under path ([] = path is the one trial)")
            .Add("rig_file", &DataOptions::rig_file, "",
                 "recordings: rig file (.toml, .cameramodel, .yml), relative to the trial directory")
+           .Add("rig_units", &DataOptions::rig_units, "",
+                "recordings: unit of the rig file's translations; auto = the file's own units "
+                "key, metres when it has none (a units key that differs from m, cm or mm given "
+                "here is an error)",
+                Rule::OneOf({"auto", "m", "cm", "mm"}))
            .Add("keypoints", &DataOptions::keypoints, "",
                 "recordings: keypoint set, a built-in name or a YAML file", Rule::NonEmpty())
            .Add("camera_names", &DataOptions::camera_names, "",
@@ -115,9 +120,13 @@ void DataOptions::Check() const {
     return;
   }
   const std::pair<const char*, bool> recordings_only[] = {
-      {"path", !path.empty()},           {"trials", !trials.empty()},
-      {"rig_file", !rig_file.empty()},   {"keypoints", keypoints != d.keypoints},
-      {"camera_names", !camera_names.empty()}, {"videos", !videos.empty()},
+      {"path", !path.empty()},
+      {"trials", !trials.empty()},
+      {"rig_file", !rig_file.empty()},
+      {"rig_units", rig_units != d.rig_units},
+      {"keypoints", keypoints != d.keypoints},
+      {"camera_names", !camera_names.empty()},
+      {"videos", !videos.empty()},
       {"video_check", video_check != d.video_check}};
   for (const auto& [key, set] : recordings_only)
     if (set)
@@ -395,7 +404,8 @@ ExperimentSpec ParseOne(const ConfigNode& root, const Plugins& plugins, bool wit
 ConfigNode DataConfig(const DataOptions& d) {
   ConfigNode node = DataOptions::Fields().Dump(d);
   static const std::vector<std::string> recordings_keys = {
-      "path", "trials", "rig_file", "keypoints", "camera_names", "videos", "video_check"};
+      "path",      "trials",       "rig_file", "rig_units",
+      "keypoints", "camera_names", "videos",   "video_check"};
   static const std::vector<std::string> synthetic_keys = {
       "subjects",     "trials_per_subject", "tasks",       "duration_s", "tremor_amplitude_deg", "rig",
       "num_cameras",  "ring_radius_m",      "ring_height_m", "image_width", "image_height",

@@ -39,6 +39,7 @@ struct DataOptions {
   std::string path;                  // recordings root, relative to the experiment file
   std::vector<std::string> trials;   // trial directories under path ([] = path is the one trial)
   std::string rig_file;              // rig file (core/rig_io.h formats), relative to the trial directory
+  std::string rig_units = "auto";    // rig_file's unit: auto (its units key, else m), m, cm, mm
   std::string keypoints = "arm_hand_28";  // keypoint set: built-in name or YAML file (KeypointSet::FromConfig)
   std::vector<std::string> camera_names;  // rename the rig's cameras in order ([] = keep)
   std::string videos;                // video per camera, {camera} = name, relative to the trial ("" = none)

@@ -69,7 +69,10 @@ std::string Substitute(std::string pattern, const std::string& camera) {
   return pattern;
 }
 
-Rig ReadTrialRig(const ExperimentSpec& point, const std::string& trial_dir, std::string* rig_path) {
+// The trial's rig in metres (data.rig_units), checked for plausibility
+// (errors throw, warnings are added to `warnings`), renamed by data.camera_names.
+Rig ReadTrialRig(const ExperimentSpec& point, const std::string& trial_dir, std::string* rig_path,
+                 std::vector<std::string>* warnings) {
   const DataOptions& d = point.data;
   const fs::path p(d.rig_file);
   *rig_path = (p.is_absolute() ? p : fs::path(trial_dir) / p).lexically_normal().string();
@@ -79,7 +82,18 @@ Rig ReadTrialRig(const ExperimentSpec& point, const std::string& trial_dir, std:
              ": no such file (rig_file is relative to the trial "
              "directory ",
              trial_dir, ")");
-  Rig rig = ReadRig(*rig_path);
+  Rig rig;
+  try {
+    rig = ReadRig(*rig_path, RigFormat::kAuto, d.rig_units);
+  } catch (const Error& e) {
+    HB_THROW("data.rig_file: ", e.what());
+  }
+  try {
+    *warnings = RequirePlausibleRig(rig, *rig_path);
+  } catch (const Error& e) {
+    HB_THROW("data.rig_file: ", e.what(),
+             " (handbench rig show prints the rig and these findings)");
+  }
   if (d.camera_names.empty()) return rig;
   if (d.camera_names.size() != rig.size())
     HB_THROW("data.camera_names has ", d.camera_names.size(), " names (",
@@ -139,32 +153,29 @@ std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const 
   return paths;
 }
 
-std::vector<std::string> CheckRecordingVideos(const ExperimentSpec& point, const Rig& rig,
-                                              const std::string& trial_dir) {
-  std::string rig_path = point.data.rig_file;
-  return VideoProblems(point, rig, trial_dir, rig_path);
-}
-
 RecordingTrial LoadRecordingTrial(const ExperimentSpec& point, const std::string& trial_id) {
   RecordingTrial out;
   out.directory = RecordingTrialDir(point, trial_id);
   std::string rig_path;
-  out.trial.rig = ReadTrialRig(point, out.directory, &rig_path);
+  std::vector<std::string> rig_warnings;
+  out.trial.rig = ReadTrialRig(point, out.directory, &rig_path, &rig_warnings);
   out.trial.id = trial_id;
   out.trial.subject = trial_id;
   out.trial.task = "recording";
   out.trial.keypoints = RecordingKeypointSet(point);
   out.trial.video_paths = RecordingVideoPaths(point, out.trial.rig, out.directory);
-  out.warnings = VideoProblems(point, out.trial.rig, out.directory, rig_path);
-  if (!out.warnings.empty() && point.data.video_check == "error")
-    HB_THROW(Join(out.warnings, "; "),
+  const std::vector<std::string> video_problems =
+      VideoProblems(point, out.trial.rig, out.directory, rig_path);
+  if (!video_problems.empty() && point.data.video_check == "error")
+    HB_THROW(Join(video_problems, "; "),
              " (data.video_check: warn runs anyway and records this as a warning)");
+  out.warnings = rig_warnings;
+  out.warnings.insert(out.warnings.end(), video_problems.begin(), video_problems.end());
   return out;
 }
 
 std::vector<std::string> RecordingWarnings(const ExperimentSpec& point,
                                            const std::string& trial_id) {
-  if (point.data.videos.empty() || point.data.video_check != "warn") return {};
   return LoadRecordingTrial(point, trial_id).warnings;
 }
 

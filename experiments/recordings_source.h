@@ -42,20 +42,13 @@ VideoInfo ProbeVideo(const std::string& path);
 // The video of each rig camera (data.videos, `{camera}` = camera name,
 // relative to the trial directory unless absolute) as absolute, normalised
 // paths in rig order; empty when data.videos is "". Whether the files exist
-// is not checked here (CheckRecordingVideos does that).
+// is not checked here (LoadRecordingTrial does that).
 std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const Rig& rig,
                                              const std::string& trial_dir);
 
-// Compares each camera's video (data.videos, `{camera}` = camera name,
-// relative to the trial directory) with the rig: image size against the
-// calibration's and fps against data.fps_hz. Returns one message per
-// mismatch, naming camera, video and both values; empty when data.videos is
-// "" or data.video_check is off. A missing or unreadable video throws.
-std::vector<std::string> CheckRecordingVideos(const ExperimentSpec& point, const Rig& rig,
-                                              const std::string& trial_dir);
-
-// One loaded trial and the video mismatches found (warnings under
-// video_check: warn; under video_check: error they throw instead).
+// One loaded trial and its warnings: the rig's plausibility warnings
+// (CheckRigPlausible; its errors throw) and the video mismatches (warnings
+// under video_check: warn; under video_check: error they throw instead).
 struct RecordingTrial {
   // id, subject (= id), task "recording", rig, keypoints, video_paths
   // (RecordingVideoPaths, also under video_check: off); no ground truth.
@@ -63,8 +56,9 @@ struct RecordingTrial {
   std::string directory;
   std::vector<std::string> warnings;
 };
-// Reads the rig (renamed by data.camera_names), the keypoint set and checks
-// the videos. Throws hb::Error naming the file and what is wrong.
+// Reads the rig (in data.rig_units, checked by RequirePlausibleRig, renamed
+// by data.camera_names), the keypoint set and checks the videos. Throws
+// hb::Error naming the file and what is wrong.
 RecordingTrial LoadRecordingTrial(const ExperimentSpec& point, const std::string& trial_id);
 
 // The warnings LoadRecordingTrial would return, for the task's notes.

@@ -48,7 +48,15 @@ Rig ExperimentRig(const ExperimentSpec& point) {
     o.seed = DeriveSeed(point.seed, "rig");
     return MakeRig(o).rig;
   }
-  return ReadRig(ResolveExperimentPath(d.rig, point.file));
+  const std::string path = ResolveExperimentPath(d.rig, point.file);
+  const Rig rig = ReadRig(path);
+  try {
+    for (const std::string& w : RequirePlausibleRig(rig, path))
+      std::cerr << "handbench: warning: data.rig: " << w << "\n";
+  } catch (const Error& e) {
+    HB_THROW("data.rig: ", e.what());
+  }
+  return rig;
 }
 
 namespace {

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +20,7 @@ namespace hb {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using testing::TempDir;
 
@@ -690,6 +692,259 @@ TEST(DescribeRig, ListsCamerasAndBaselines) {
   EXPECT_THAT(table, HasSubstr("( 0.000,  0.000,  1.000)"));
   EXPECT_THAT(table, HasSubstr("baselines (m)"));
   EXPECT_THAT(table, HasSubstr("0.500"));
+}
+
+// ---------------------------------------------------------------------------
+// Units
+// ---------------------------------------------------------------------------
+
+namespace units_test {
+
+// A toml camera table with translation `t` (in whatever unit) and a fixed
+// matrix.
+std::string TomlCamera(const std::string& key, const std::string& t) {
+  return "[" + key + "]\nname = \"" + key +
+         "\"\nsize = [ 1280, 1024 ]\n"
+         "matrix = [ [ 1402.5, 0.0, 640.0 ], [ 0.0, 1402.5, 512.0 ], [ 0.0, 0.0, 1.0 ] ]\n"
+         "distortions = [ -0.08, 0.0, 0.0, 0.0 ]\nrotation = [ 0.0, 0.3, 0.0 ]\n"
+         "translation = " +
+         t + "\n\n";
+}
+
+}  // namespace units_test
+
+TEST(RigUnits, TomlMetadataUnitsScaleTranslationsNotIntrinsics) {
+  TempDir tmp;
+  const std::string cams = units_test::TomlCamera("a", "[ 250.0, -40.0, 1900.0 ]") +
+                           units_test::TomlCamera("b", "[ -300.0, 0.0, 2100.0 ]");
+  testing::WriteFile(tmp.File("mm.toml"), cams + "[metadata]\nunits = \"mm\"\n");
+  testing::WriteFile(tmp.File("cm.toml"), cams + "[metadata]\nunits = \"cm\"\n");
+  testing::WriteFile(tmp.File("none.toml"), cams);
+  const Rig as_written = ReadRig(tmp.File("none.toml"));
+  const Rig mm = ReadRig(tmp.File("mm.toml"));
+  const Rig cm = ReadRig(tmp.File("cm.toml"));
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(mm[i].cam_from_world().t(), 0.001 * as_written[i].cam_from_world().t());
+    EXPECT_EQ(cm[i].cam_from_world().t(), 0.01 * as_written[i].cam_from_world().t());
+    EXPECT_EQ(mm[i].cam_from_world().r(), as_written[i].cam_from_world().r());
+    // Intrinsics are pixels: unchanged.
+    EXPECT_EQ(mm[i].intrinsics(), as_written[i].intrinsics());
+    EXPECT_EQ(cm[i].intrinsics(), as_written[i].intrinsics());
+  }
+  EXPECT_NEAR(mm[0].cam_from_world().t().z(), 1.9, 1e-15);
+  // The camera centre scales with the translation.
+  EXPECT_NEAR((mm[0].CenterInWorld() - 0.001 * as_written[0].CenterInWorld()).norm(), 0, 1e-15);
+  // Units given by the caller: for a file without units, or agreeing with it.
+  ExpectSameRig(ReadRig(tmp.File("none.toml"), RigFormat::kAuto, "mm"), mm);
+  ExpectSameRig(ReadRig(tmp.File("mm.toml"), RigFormat::kAuto, "mm"), mm);
+  ExpectSameRig(ReadRig(tmp.File("none.toml"), RigFormat::kAuto, "m"), as_written);
+  // An explicit conflict is an error naming the file and both units.
+  const std::string conflict =
+      ErrorOf([&] { ReadRig(tmp.File("mm.toml"), RigFormat::kAuto, "m"); });
+  EXPECT_THAT(conflict,
+              HasSubstr("mm.toml: [metadata].units = mm but the rig was read with units m"));
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("mm.toml"), RigFormat::kAuto, "km"); }),
+              HasSubstr("Unknown rig units 'km'"));
+  // Written back in metres, without a units key.
+  WriteRig(mm, tmp.File("metres.toml"));
+  EXPECT_THAT(testing::ReadFile(tmp.File("metres.toml")), ::testing::Not(HasSubstr("units")));
+  ExpectSameRig(ReadRig(tmp.File("metres.toml")), mm);
+}
+
+TEST(RigUnits, BadTomlUnitsAreErrors) {
+  TempDir tmp;
+  const std::string cams = units_test::TomlCamera("a", "[ 0.0, 0.0, 2.0 ]");
+  testing::WriteFile(tmp.File("km.toml"), cams + "[metadata]\nunits = \"km\"\n");
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("km.toml")); }),
+              AllOf(HasSubstr("km.toml:10: [metadata].units = \"km\""),
+                    HasSubstr("expected \"m\", \"cm\" or \"mm\"")));
+  testing::WriteFile(tmp.File("num.toml"), cams + "[metadata]\nunits = 1000\n");
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("num.toml")); }),
+              HasSubstr("[metadata].units = a integer"));
+  testing::WriteFile(tmp.File("top.toml"), "units = \"mm\"\n" + cams);
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("top.toml")); }),
+              AllOf(HasSubstr("top.toml:1: top-level key 'units'"), HasSubstr("[metadata]")));
+}
+
+TEST(RigUnits, OpenCvYamlAndMrcal) {
+  TempDir tmp;
+  const Rig rig = ExampleRig({"OPENCV4", "PINHOLE"}, 21);
+  WriteRig(rig, tmp.File("rig.yml"));
+  std::string text = testing::ReadFile(tmp.File("rig.yml"));
+  const size_t at = text.find("cameras:");
+  ASSERT_NE(at, std::string::npos);
+  testing::WriteFile(tmp.File("cm.yml"), std::string(text).insert(at, "units: cm\n"));
+  testing::WriteFile(tmp.File("bad.yml"), std::string(text).insert(at, "units: inch\n"));
+  const Rig cm = ReadRig(tmp.File("cm.yml"));
+  for (size_t i = 0; i < rig.size(); ++i) {
+    EXPECT_EQ(cm[i].cam_from_world().t(), 0.01 * rig[i].cam_from_world().t());
+    EXPECT_EQ(cm[i].intrinsics(), rig[i].intrinsics());
+  }
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("cm.yml"), RigFormat::kAuto, "mm"); }),
+              HasSubstr("cm.yml: units = cm but the rig was read with units mm"));
+  EXPECT_THAT(ErrorOf([&] { ReadRig(tmp.File("bad.yml")); }),
+              HasSubstr("bad.yml: units: 'inch': expected m, cm or mm"));
+  // mrcal files have no units key: the caller's units apply.
+  WriteRig(rig, tmp.File("dir"));
+  const Rig mm = ReadRig(tmp.File("dir"), RigFormat::kAuto, "mm");
+  EXPECT_EQ(mm[0].cam_from_world().t(), 0.001 * rig[0].cam_from_world().t());
+  EXPECT_EQ(mm[1].intrinsics(), rig[1].intrinsics());
+}
+
+// ---------------------------------------------------------------------------
+// Plausibility
+// ---------------------------------------------------------------------------
+
+namespace plausibility_test {
+
+// A pinhole camera at `centre` looking at `target` (world z up).
+Camera LookingAt(const std::string& name, const Eigen::Vector3d& centre,
+                 const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - centre).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  if (x.norm() < 1e-9) x = Eigen::Vector3d::UnitX();
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d R;
+  R << x.transpose(), y.transpose(), z.transpose();
+  return Camera(name, 2048, 1536, LensModel::FromName("PINHOLE"), {1700, 1700, 1023.5, 767.5},
+                RigidTransform::FromRotationMatrix(R, -R * centre));
+}
+
+// Four cameras 2 m around a target 1 m above the origin.
+std::vector<Camera> Ring() {
+  std::vector<Camera> cams;
+  for (int i = 0; i < 4; ++i) {
+    const double a = i * M_PI / 2;
+    cams.push_back(
+        LookingAt("c" + std::to_string(i + 1), {2 * std::cos(a), 2 * std::sin(a), 1.8}, {0, 0, 1}));
+  }
+  return cams;
+}
+
+std::vector<std::string> Checks(const std::vector<RigFinding>& findings,
+                                RigFindingSeverity severity) {
+  std::vector<std::string> out;
+  for (const RigFinding& f : findings)
+    if (f.severity == severity) out.push_back(f.check);
+  return out;
+}
+
+}  // namespace plausibility_test
+
+using plausibility_test::Checks;
+using plausibility_test::LookingAt;
+using plausibility_test::Ring;
+
+TEST(RigPlausibility, ShippedAndTestRigsPass) {
+  std::vector<std::string> paths = {
+      Fixture("anipose.toml"), Fixture("mrcal_dir"), Fixture("opencv_only.yml"),
+      testing::SourcePath("tests/data/recordings/trial1/calibration.toml")};
+  if (!Pose2SimToml().empty()) paths.push_back(Pose2SimToml());
+  for (const std::string& path : paths) {
+    SCOPED_TRACE(path);
+    const std::vector<RigFinding> findings = CheckRigPlausible(ReadRig(path), path);
+    for (const RigFinding& f : findings) ADD_FAILURE() << f.message;
+  }
+  EXPECT_TRUE(CheckRigPlausible(Rig(Ring()), "ring").empty());
+  // One camera: nothing to compare.
+  EXPECT_TRUE(CheckRigPlausible(Rig({Ring()[0]}), "one").empty());
+}
+
+TEST(RigPlausibility, MillimetreRigReadAsMetresIsAnErrorWithAdvice) {
+  const std::string path = Fixture("anipose_mm.toml");
+  const std::vector<RigFinding> findings = CheckRigPlausible(ReadRig(path), path);
+  ASSERT_FALSE(findings.empty());
+  const RigFinding& f = findings[0];
+  EXPECT_EQ(f.check, "units");
+  EXPECT_EQ(f.severity, RigFindingSeverity::kError);
+  EXPECT_THAT(f.message, HasSubstr(path + ": camera 'cam_B' is 25"));
+  EXPECT_THAT(f.message, HasSubstr("m from the centroid of the 4 camera centres"));
+  EXPECT_THAT(f.message, HasSubstr("more than 50 m"));
+  EXPECT_THAT(f.message, HasSubstr("units: mm"));
+  EXPECT_THAT(f.message, HasSubstr("data.rig_units: mm"));
+  // In millimetres the spread is fine; the copied camera is still an error.
+  const std::vector<RigFinding> in_mm =
+      CheckRigPlausible(ReadRig(path, RigFormat::kAuto, "mm"), path);
+  EXPECT_EQ(Checks(in_mm, RigFindingSeverity::kError), std::vector<std::string>{"same_pose"});
+  EXPECT_TRUE(Checks(in_mm, RigFindingSeverity::kWarning).empty());
+  // A ring 1000 times too large, likewise; just under 50 m from the centroid passes.
+  std::vector<Camera> big;
+  for (const Camera& c : Ring())
+    big.emplace_back(c.name(), c.width(), c.height(), c.lens(), c.intrinsics(),
+                     RigidTransform(c.cam_from_world().r(), 1000 * c.cam_from_world().t()));
+  EXPECT_EQ(Checks(CheckRigPlausible(Rig(big), "big"), RigFindingSeverity::kError),
+            std::vector<std::string>{"units"});
+  std::vector<Camera> wide;
+  for (const Camera& c : Ring())
+    wide.emplace_back(c.name(), c.width(), c.height(), c.lens(), c.intrinsics(),
+                      RigidTransform(c.cam_from_world().r(), 23 * c.cam_from_world().t()));
+  EXPECT_TRUE(CheckRigPlausible(Rig(wide), "wide").empty());
+}
+
+TEST(RigPlausibility, IdenticalPosesAreAnErrorNamingBothCameras) {
+  const std::string path = Fixture("anipose_mm.toml");
+  const Rig rig = ReadRig(path, RigFormat::kAuto, "mm");
+  const std::vector<RigFinding> findings = CheckRigPlausible(rig, path);
+  ASSERT_EQ(findings.size(), 1u);
+  EXPECT_EQ(findings[0].check, "same_pose");
+  EXPECT_THAT(findings[0].message,
+              AllOf(HasSubstr(path + ": cameras 'cam_C' and 'cam_D' have the same pose"),
+                    HasSubstr("centres 0.0000 m apart, orientations 0.000 deg apart"),
+                    HasSubstr("the same lens model, image size and intrinsics")));
+  EXPECT_THAT(ErrorOf([&] { RequirePlausibleRig(rig, path); }), HasSubstr("'cam_C' and 'cam_D'"));
+  // Same centre, different orientation: a warning (zero baseline).
+  std::vector<Camera> cams = Ring();
+  cams.push_back(LookingAt("c5", cams[0].CenterInWorld(), {0, 0, 0.5}));
+  const std::vector<RigFinding> shared = CheckRigPlausible(Rig(cams), "shared");
+  ASSERT_EQ(shared.size(), 1u);
+  EXPECT_EQ(shared[0].severity, RigFindingSeverity::kWarning);
+  EXPECT_THAT(shared[0].message, HasSubstr("cameras 'c1' and 'c5' share a centre"));
+  EXPECT_EQ(RequirePlausibleRig(Rig(cams), "shared").size(), 1u);
+}
+
+TEST(RigPlausibility, CommonRegion) {
+  // One camera turned away: a warning naming it.
+  std::vector<Camera> cams = Ring();
+  cams[2] = LookingAt("c3", cams[2].CenterInWorld(), 2 * cams[2].CenterInWorld());
+  std::vector<RigFinding> findings = CheckRigPlausible(Rig(cams), "away.toml");
+  ASSERT_EQ(findings.size(), 1u);
+  EXPECT_EQ(findings[0].check, "common_region");
+  EXPECT_EQ(findings[0].severity, RigFindingSeverity::kWarning);
+  EXPECT_THAT(findings[0].message,
+              AllOf(HasSubstr("away.toml: camera 'c3' does not look at the region"),
+                    HasSubstr("seen by 3 of the 4 cameras"), HasSubstr("is behind it")));
+  // Looking sideways: outside its view.
+  cams = Ring();
+  cams[1] =
+      LookingAt("c2", cams[1].CenterInWorld(), cams[1].CenterInWorld() + Eigen::Vector3d(1, 0, 0));
+  findings = CheckRigPlausible(Rig(cams), "side");
+  ASSERT_EQ(findings.size(), 1u);
+  EXPECT_THAT(findings[0].message, AllOf(HasSubstr("'c2'"), HasSubstr("is outside its view")));
+  // Outward-facing cameras 90 deg apart still share a view far away (the
+  // lenient view is 100 deg wide); 120 deg apart they do not: no two look at
+  // a common region.
+  cams = Ring();
+  for (Camera& c : cams) c = LookingAt(c.name(), c.CenterInWorld(), 2 * c.CenterInWorld());
+  findings = CheckRigPlausible(Rig(cams), "out4.toml");
+  for (const RigFinding& f : findings) EXPECT_EQ(f.severity, RigFindingSeverity::kWarning) << f.message;
+  cams.clear();
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d c(2 * std::cos(i * 2 * M_PI / 3), 2 * std::sin(i * 2 * M_PI / 3), 1.5);
+    cams.push_back(LookingAt("o" + std::to_string(i), c, c + Eigen::Vector3d(c.x(), c.y(), 0)));
+  }
+  findings = CheckRigPlausible(Rig(cams), "out.toml");
+  ASSERT_EQ(findings.size(), 1u);
+  EXPECT_EQ(findings[0].severity, RigFindingSeverity::kError);
+  EXPECT_THAT(findings[0].message,
+              AllOf(HasSubstr("out.toml: no two cameras look at a common region"),
+                    HasSubstr("cam_from_world")));
+  EXPECT_THAT(ErrorOf([&] { RequirePlausibleRig(Rig(cams), "out.toml"); }),
+              HasSubstr("no two cameras"));
+  // A parallel stereo pair (axes never meet) looks at a common region.
+  const Rig stereo(
+      {LookingAt("l", {0, 0, 1}, {0, 5, 1}), LookingAt("r", {0.3, 0, 1}, {0.3, 5, 1})});
+  EXPECT_TRUE(CheckRigPlausible(stereo, "stereo").empty());
 }
 
 }  // namespace

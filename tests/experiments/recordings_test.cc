@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/rig_io.h"
 #include "detectors/precomputed.h"
 #include "experiments/cli.h"
 #include "experiments/recordings_source.h"
@@ -23,6 +24,7 @@
 #include "methods/dlt.h"
 #include "methods/robust_triangulation.h"
 #include "results/hdf5_store.h"
+#include "synthetic/rigs.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -214,6 +216,156 @@ TEST(Recordings, HandbenchRunOnTheFixtureWritesGcMetrics) {
     EXPECT_NEAR((rec.keypoints_in_world.at(0, 0) - Eigen::Vector3d(0, 0, 1.6)).norm(), 0, 1e-6);
     // The missing detection (c2, frame 1, lwrist) leaves two views: still valid.
     EXPECT_EQ(rec.status(1, 2), PointStatus::kValid);
+  }
+}
+
+// --- Rig units and plausibility ----------------------------------------------
+
+// The fixture trial in `dir`/trial1 with its rig's translations in
+// millimetres; `units_key` is written under [metadata] when not empty.
+void WriteMillimetreTrial(const testing::TempDir& dir, const std::string& units_key) {
+  fs::create_directories(dir.File("trial1"));
+  fs::copy(FixtureRoot() + "/trial1/detections.csv", dir.File("trial1/detections.csv"));
+  fs::copy(FixtureRoot() + "/keypoints.yaml", dir.File("keypoints.yaml"));
+  const Rig rig = ReadRig(FixtureRoot() + "/trial1/calibration.toml");
+  std::vector<Camera> mm;
+  for (const Camera& c : rig.cameras())
+    mm.emplace_back(c.name(), c.width(), c.height(), c.lens(), c.intrinsics(),
+                    RigidTransform(c.cam_from_world().r(), 1000 * c.cam_from_world().t()));
+  WriteRig(Rig(mm), dir.File("trial1/calibration.toml"));
+  if (units_key.empty()) return;
+  std::string text = testing::ReadFile(dir.File("trial1/calibration.toml"));
+  text.replace(text.find("[metadata]\n"), 11, "[metadata]\n" + units_key + "\n");
+  testing::WriteFile(dir.File("trial1/calibration.toml"), text);
+}
+
+std::string WithData(const std::string& extra) {
+  std::string text = kMinimal;
+  return text.replace(text.find("keypoints: keypoints.yaml"), 25,
+                      "keypoints: keypoints.yaml" + extra);
+}
+
+TEST(Recordings, MillimetreRigNeedsRigUnits) {
+  testing::TempDir dir;
+  WriteMillimetreTrial(dir, "");
+  const std::string rig_path = dir.File("trial1/calibration.toml");
+  // Read as metres: an error naming the file and the advice.
+  EXPECT_THAT(
+      ErrorOf([&] { LoadRecordingTrial(SpecIn(kMinimal, dir.path()), "trial1"); }),
+      AllOf(HasSubstr("data.rig_file: " + rig_path + ": camera '"), HasSubstr("more than 50 m"),
+            HasSubstr("data.rig_units: mm"), HasSubstr("handbench rig show")));
+  // data.rig_units: mm gives the fixture's rig in metres.
+  const Rig metres = ReadRig(FixtureRoot() + "/trial1/calibration.toml");
+  const RecordingTrial r =
+      LoadRecordingTrial(SpecIn(WithData(", rig_units: mm"), dir.path()), "trial1");
+  ASSERT_EQ(r.trial.rig.size(), metres.size());
+  for (size_t c = 0; c < metres.size(); ++c) {
+    EXPECT_NEAR((r.trial.rig[c].CenterInWorld() - metres[c].CenterInWorld()).norm(), 0, 1e-12);
+    EXPECT_EQ(r.trial.rig[c].intrinsics(), metres[c].intrinsics());
+  }
+  EXPECT_TRUE(r.warnings.empty());
+  // The effective config records the key.
+  const ExpandedExperiment e =
+      ExpandTasks(SpecIn(WithData(", rig_units: mm"), dir.path()), MakeBuiltinPlugins());
+  EXPECT_THAT(e.tasks[0].effective_config, HasSubstr("rig_units: mm"));
+}
+
+TEST(Recordings, RigUnitsAgainstTheFilesOwnUnits) {
+  testing::TempDir dir;
+  WriteMillimetreTrial(dir, "units = \"mm\"");
+  // The file's own units apply; the same units given again are fine.
+  EXPECT_NO_THROW(LoadRecordingTrial(SpecIn(kMinimal, dir.path()), "trial1"));
+  EXPECT_NO_THROW(LoadRecordingTrial(SpecIn(WithData(", rig_units: mm"), dir.path()), "trial1"));
+  // An explicit conflict is an error.
+  EXPECT_THAT(
+      ErrorOf(
+          [&] { LoadRecordingTrial(SpecIn(WithData(", rig_units: m"), dir.path()), "trial1"); }),
+      AllOf(HasSubstr("calibration.toml: [metadata].units = mm but the rig was read with units m"),
+            HasSubstr("data.rig_units")));
+  // Bad values and the wrong source are refused when parsing.
+  EXPECT_THAT(ErrorOf([&] { SpecIn(WithData(", rig_units: inch"), dir.path()); }),
+              AllOf(HasSubstr("rig_units"), HasSubstr("auto, m, cm, mm")));
+  EXPECT_THAT(ErrorOf([&] {
+                SpecIn(
+                    "name: r\nseed: 1\ndata: {rig_units: mm}\n"
+                    "detectors: [{name: d, plugin: synthetic_error}]\n"
+                    "methods: [{name: dlt, plugin: dlt}]\n",
+                    dir.path());
+              }),
+              HasSubstr("rig_units is set but source is 'synthetic'"));
+}
+
+TEST(Recordings, HandbenchRunOnAMillimetreRig) {
+  testing::TempDir dir;
+  WriteMillimetreTrial(dir, "");
+  const auto run = [&](const std::string& experiment, const std::string& out) {
+    testing::WriteFile(dir.File("x.yaml"), experiment);
+    std::vector<std::string> args = {"handbench", "run", dir.File("x.yaml"), "-o", dir.File(out)};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    return RunCli(static_cast<int>(argv.size()), argv.data());
+  };
+  // Without rig_units the task fails (exit 3) instead of a plausible wrong number.
+  EXPECT_EQ(run(kMinimal, "metres"), 3);
+  const ResultFile bad = ResultFile::Open(dir.File("metres/results.h5"));
+  const TaskRecord failed = bad.ReadTaskRecord(bad.TaskIds().at(0));
+  EXPECT_EQ(failed.status, "failed");
+  EXPECT_THAT(failed.error, HasSubstr("units: mm"));
+  // With it, the fixture's exact projections triangulate onto the true points.
+  ASSERT_EQ(run(WithData(", rig_units: mm"), "mm"), 0);
+  const ResultFile good = ResultFile::Open(dir.File("mm/results.h5"));
+  const TaskRecord r = good.ReadTaskRecord(good.TaskIds().at(0));
+  EXPECT_EQ(r.status, "ok") << r.error;
+  std::map<std::string, double> m(r.metrics.begin(), r.metrics.end());
+  EXPECT_DOUBLE_EQ(m["gc_10px"], 1.0);
+  const Reconstruction rec = good.ReadReconstruction(r.trial_id, r.detector, r.method);
+  EXPECT_NEAR((rec.keypoints_in_world.at(0, 0) - Eigen::Vector3d(0, 0, 1.6)).norm(), 0, 1e-6);
+}
+
+TEST(Recordings, RigPlausibilityWarningsReachTheTask) {
+  testing::TempDir dir;
+  fs::create_directories(dir.File("trial1"));
+  fs::copy(FixtureRoot() + "/trial1/detections.csv", dir.File("trial1/detections.csv"));
+  fs::copy(FixtureRoot() + "/keypoints.yaml", dir.File("keypoints.yaml"));
+  // A fourth camera at c1's centre looking elsewhere: shares a centre with c1
+  // (a warning) and does not look where the others do (a warning).
+  const Rig rig = ReadRig(FixtureRoot() + "/trial1/calibration.toml");
+  std::vector<Camera> cams = rig.cameras();
+  const Eigen::Vector3d c1 = rig[0].CenterInWorld();
+  cams.emplace_back("c4", 640, 480, rig[0].lens(), rig[0].intrinsics(),
+                    RigidTransform(Eigen::Vector3d(0, M_PI, 0), Eigen::Vector3d::Zero()) *
+                        RigidTransform(rig[0].cam_from_world().r(), rig[0].cam_from_world().t()));
+  ASSERT_NEAR((cams.back().CenterInWorld() - c1).norm(), 0, 1e-12);
+  WriteRig(Rig(cams), dir.File("trial1/calibration.toml"));
+  std::string text = kMinimal;
+  text.replace(text.find("keypoints: keypoints.yaml"), 25,
+               "keypoints: keypoints.yaml, camera_names: [x1, x2, x3, x4]");
+  const ExperimentSpec spec = SpecIn(text, dir.path());
+  const RecordingTrial r = LoadRecordingTrial(spec, "trial1");
+  ASSERT_EQ(r.warnings.size(), 2u);
+  EXPECT_THAT(r.warnings[0], HasSubstr("cameras 'c1' and 'c4' share a centre"));
+  EXPECT_THAT(r.warnings[1], HasSubstr("camera 'c4' does not look at the region"));
+  EXPECT_EQ(RecordingWarnings(spec, "trial1"), r.warnings);
+}
+
+// The synthetic rig presets pass the checks that runs apply to rig files.
+TEST(RigPlausibility, SyntheticPresetsPass) {
+  for (const std::string& preset : RigPresetNames()) {
+    RigPresetOptions o;
+    o.preset = preset;
+    const Rig rig = MakeRig(o).rig;
+    for (const RigFinding& f : CheckRigPlausible(rig, preset)) ADD_FAILURE() << f.message;
+  }
+  // The ring preset across its cameras and radius.
+  for (int n : {2, 3, 8, 64}) {
+    for (double radius : {0.5, 2.0, 10.0}) {
+      RigPresetOptions o;
+      o.preset = "ring";
+      o.num_cameras = n;
+      o.radius_m = radius;
+      for (const RigFinding& f : CheckRigPlausible(MakeRig(o).rig, "ring"))
+        ADD_FAILURE() << n << " cameras, " << radius << " m: " << f.message;
+    }
   }
 }
 
