@@ -54,6 +54,9 @@
   them to the MCP flexion of the same digit (ratios 0.15 and 0.25, i.e. at most 13.5 and 22.5 deg
   over the MCP range, within the 4th/5th CMC mobility of about 10-15 and 20-30 deg reported by
   El-Shennawy M. et al. 2001, J Hand Surg Am 26(6):1030-1035; the ratios are a modelling choice).
+  Their ranges cover what the couplings give over the MCP range -45..90 deg: ring -6.75..15
+  (0.15 x -45 = -6.75 with the MCP hyperextended), little -11.25..25 (0.25 x -45); the upper
+  limits 15 and 25 deg are the flexion mobility above.
 
   Geoms: capsules/ellipsoids approximating each segment, for occlusion rays and rendering; they
   carry no kinematic meaning. Sites: the 28 keypoints of the arm_hand_28 set (see the .map.yaml).
@@ -224,7 +227,7 @@
                 <!-- Ring metacarpal: CMC4 (estimate) with dependent flexion on an oblique axis
                      (modelling choice); the MCP is 0.336 HL = 0.0635 m away (Buchholz 1992). -->
                 <body name="ring_metacarpal" pos="-0.013 0 -0.0119">
-                  <joint name="ring_cmc_flexion" axis="0.98058 0 0.19612" range="0 15"/>
+                  <joint name="ring_cmc_flexion" axis="0.98058 0 0.19612" range="-6.75 15"/>
                   <geom name="ring_metacarpal" type="capsule" fromto="-0.001 0 -0.004 -0.006 0 -0.058" size="0.0078"/>
                   <!-- Ring finger: abduction positive ulnarly, other ranges as the index. -->
                   <body name="ring_proximal" pos="-0.007 0 -0.0631">
@@ -252,7 +255,7 @@
                 <!-- Little metacarpal: CMC5 (estimate), dependent flexion; MCP at 0.295 HL =
                      0.0558 m (Buchholz 1992). -->
                 <body name="little_metacarpal" pos="-0.022 0 -0.0125">
-                  <joint name="little_cmc_flexion" axis="0.98058 0 0.19612" range="0 25"/>
+                  <joint name="little_cmc_flexion" axis="0.98058 0 0.19612" range="-11.25 25"/>
                   <geom name="little_metacarpal" type="capsule" fromto="-0.002 0 -0.004 -0.014 0 -0.049" size="0.0075"/>
                   <body name="little_proximal" pos="-0.016 0 -0.05346">
                     <joint name="little_mcp_abduction" axis="0 1 0" range="-20 20"/>

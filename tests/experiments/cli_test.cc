@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "core/rig_io.h"
 #include "core/version.h"
+#include "tests/testing.h"
 
 namespace hb {
 namespace {
@@ -82,6 +84,58 @@ TEST(Cli, LibraryErrorsExitWithStatusOneAndAMessage) {
   EXPECT_THAT(r.err, HasSubstr("handbench: error: "));
   EXPECT_THAT(r.err, HasSubstr("/nonexistent/rig.toml"));
   EXPECT_THAT(r.out, Not(HasSubstr("camera")));
+}
+
+TEST(Cli, RigShowWarnsAboutAnImplausibleRigAndExitsZero) {
+  const std::string rig = testing::SourcePath("tests/data/rigs/anipose_mm.toml");
+  CliResult r = RunCliCaptured({"rig", "show", rig});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("baselines (m)"));
+  EXPECT_THAT(r.out, HasSubstr("warning: " + rig + ": camera 'cam_B' is "));
+  EXPECT_THAT(r.out, HasSubstr("units: mm"));
+  EXPECT_THAT(r.out,
+              HasSubstr("warning: " + rig + ": cameras 'cam_C' and 'cam_D' have the same pose"));
+  EXPECT_THAT(r.out, HasSubstr("(an experiment stops on this)"));
+  // In millimetres: positions in metres, only the copied camera remains.
+  r = RunCliCaptured({"rig", "show", rig, "--units", "mm"});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, Not(HasSubstr("centroid")));
+  EXPECT_THAT(r.out, HasSubstr("'cam_C' and 'cam_D' have the same pose"));
+  EXPECT_THAT(r.out, HasSubstr("(  0.120,  -0.040,   0.060)"));  // cam_A's centre, m
+  r = RunCliCaptured({"rig", "show", rig, "--units", "km"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("Unknown rig units 'km'"));
+  // A plausible rig: no warnings.
+  r = RunCliCaptured({"rig", "show", testing::SourcePath("tests/data/rigs/anipose.toml")});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, Not(HasSubstr("warning")));
+}
+
+TEST(Cli, RigConvertWithUnitsWritesMetres) {
+  testing::TempDir dir;
+  const std::string rig = testing::SourcePath("tests/data/rigs/anipose_mm.toml");
+  const CliResult r = RunCliCaptured({"rig", "convert", rig, dir.File("m.toml"), "--units", "mm"});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out,
+              HasSubstr("wrote 4 cameras to " + dir.File("m.toml") + " (translations in metres)"));
+  EXPECT_THAT(r.out, HasSubstr("warning: "));  // the copied camera
+  const Rig mm = ReadRig(rig, RigFormat::kAuto, "mm");
+  const Rig back = ReadRig(dir.File("m.toml"));
+  ASSERT_EQ(back.size(), 4u);
+  EXPECT_EQ(back[0].cam_from_world().t(), mm[0].cam_from_world().t());
+  EXPECT_NEAR(back[1].cam_from_world().t().z(), 0.2601922, 1e-12);
+}
+
+TEST(Cli, ModelInfoOnAMissingFileNamesTheModel) {
+  const CliResult r = RunCliCaptured({"model", "info", "missing.xml"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("model 'missing.xml': no such file"));
+  EXPECT_THAT(r.err, Not(HasSubstr("marker map")));
+  const CliResult pose =
+      RunCliCaptured({"model", "pose", testing::SourcePath("models/arm_hand_right.xml"), "--set",
+                      "elbow_flexion=0x10"});
+  EXPECT_EQ(pose.status, 1);
+  EXPECT_THAT(pose.err, HasSubstr("'0x10' is not a decimal number"));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/keypoint_set.h"
 #include "core/kinematics.h"
+#include "core/options.h"
 #include "experiments/model_commands.h"
 #include "experiments/yaml_config.h"
 #include "tests/testing.h"
@@ -341,8 +342,13 @@ TEST(ModelCommands, InfoListsCoordinatesGroupsMarkersAndLengths) {
   const std::string text = out.str();
   EXPECT_THAT(text, HasSubstr("34 coordinates, 2 dependent joints"));
   EXPECT_THAT(text, HasSubstr("elbow_flexion"));
-  EXPECT_THAT(text, ::testing::ContainsRegex("elbow_flexion +hinge +ulna +\\(0.000, -1.000, 0.000\\) +0.0 +150.0 +deg"));
-  EXPECT_THAT(text, ::testing::ContainsRegex("ring_cmc_flexion .* ring_mcp_flexion +0.0000 0.1500"));
+  EXPECT_THAT(text, ::testing::ContainsRegex(
+                        "elbow_flexion +hinge +ulna +\\(0.000, -1.000, 0.000\\) +0 +150 +deg"));
+  EXPECT_THAT(text, ::testing::ContainsRegex(
+                        "ring_cmc_flexion .* -6.75 +15 +ring_mcp_flexion +0.0000 0.1500"));
+  EXPECT_THAT(text,
+              ::testing::ContainsRegex("little_cmc_flexion .* -11.25 +25 +little_mcp_flexion"));
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("Warnings")));
   EXPECT_THAT(text, HasSubstr("fingers"));
   EXPECT_THAT(text, ::testing::ContainsRegex("humerus -> ulna +325.5"));
   EXPECT_THAT(text, HasSubstr("thumb_tip"));
@@ -362,9 +368,10 @@ TEST(ModelCommands, PosePrintsMarkersAndRejectsBadNames) {
   EXPECT_THAT([&] { ParsePoseAssignments(model, {"ring_cmc_flexion=5"}); },
               ::testing::ThrowsMessage<Error>(HasSubstr("follows 'ring_mcp_flexion'")));
   EXPECT_THAT([&] { ParsePoseAssignments(model, {"elbow_flexion=200"}); },
-              ::testing::ThrowsMessage<Error>(HasSubstr("outside the range of 'elbow_flexion': 0.0 .. 150.0 deg")));
+              ::testing::ThrowsMessage<Error>(
+                  HasSubstr("200 deg is outside the range of 'elbow_flexion': 0 .. 150 deg")));
   EXPECT_THAT([&] { ParsePoseAssignments(model, {"elbow_flexion=nan"}); },
-              ::testing::ThrowsMessage<Error>(HasSubstr("is not a finite number")));
+              ::testing::ThrowsMessage<Error>(HasSubstr("'nan' is not a decimal number")));
   EXPECT_THAT([&] { ParsePoseAssignments(model, {"elbow_flexion"}); },
               ::testing::ThrowsMessage<Error>(HasSubstr("expected NAME=VALUE")));
   EXPECT_THAT([&] { ParseScaleAssignments(model, {"hands=1.1"}); },
@@ -411,6 +418,160 @@ TEST(ShippedModel, ScaledMjModelMovesGeomsAndSitesWithTheScale) {
   }
   mj_deleteData(d);
   mj_deleteModel(m);
+}
+
+// Every dependent joint's range holds what its coupling gives over the range
+// of the joint it follows (ring: 0.15 x [-45, 90] = [-6.75, 13.5] deg).
+TEST(ShippedModel, CoupledRangesCoverTheirCouplings) {
+  const KinematicModel& model = Shipped();
+  EXPECT_THAT(CouplingRangeProblems(model), ::testing::IsEmpty());
+  ASSERT_EQ(model.couplings().size(), 2u);
+  for (const JointCoupling& k : model.couplings()) {
+    const KinematicJoint& dep = model.joints()[k.dependent];
+    const KinematicJoint& ind = model.joints()[k.independent];
+    SCOPED_TRACE(dep.name);
+    const double a1 = k.polycoef[1];
+    EXPECT_LE(dep.lower, a1 * ind.lower + 1e-12);
+    EXPECT_GE(dep.upper, a1 * ind.upper - 1e-12);
+  }
+  // The ranges before they covered the couplings: both found, with values.
+  testing::TempDir dir;
+  std::string xml = testing::ReadFile(ModelPath());
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"range=\"-6.75 15\"", "range=\"0 15\""},
+        {"range=\"-11.25 25\"", "range=\"0 25\""}}) {
+    ASSERT_NE(xml.find(from), std::string::npos) << from;
+    xml.replace(xml.find(from), from.size(), to);
+  }
+  testing::WriteFile(dir.File("old.xml"), xml);
+  const KinematicModel old = LoadKinematicModel(
+      dir.File("old.xml"), testing::SourcePath("models/arm_hand_right.map.yaml"));
+  const std::vector<std::string> problems = CouplingRangeProblems(old);
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_THAT(problems[0],
+              ::testing::AllOf(HasSubstr("joint 'ring_cmc_flexion' has range [0, 15] deg"),
+                               HasSubstr("'ring_cmc_coupling' moves it through [-6.75, 13.5] deg"),
+                               HasSubstr("over the range [-45, 90] deg of 'ring_mcp_flexion'")));
+  EXPECT_THAT(problems[1], HasSubstr("through [-11.25, 22.5] deg"));
+  std::ostringstream out;
+  ModelInfo(dir.File("old.xml"), testing::SourcePath("models/arm_hand_right.map.yaml"), out);
+  EXPECT_THAT(out.str(), HasSubstr("\nWarnings\n  model '"));
+}
+
+// A non-linear coupling's image includes its interior extreme, and an upper
+// limit that is too low is found too.
+TEST(ModelCommands, CouplingImageOfAPolynomial) {
+  testing::TempDir dir;
+  const auto write = [&](const std::string& dep_range) {
+    testing::WriteFile(
+        dir.File("p.xml"),
+        "<mujoco><compiler angle=\"degree\"/><worldbody><body name=\"a\">"
+        "<joint name=\"drive\" range=\"-30 60\" limited=\"true\"/><geom size=\"0.1\"/>"
+        "<body name=\"b\"><joint name=\"dep\" range=\"" +
+            dep_range +
+            "\" limited=\"true\"/><geom size=\"0.1\"/><site name=\"s\"/></body></body>"
+            "</worldbody><equality><joint name=\"k\" joint1=\"dep\" joint2=\"drive\" "
+            "polycoef=\"0 0 -1 0 0\"/></equality></mujoco>");
+    testing::WriteFile(dir.File("p.map.yaml"), "markers:\n  wrist: s\n");
+    return CouplingRangeProblems(LoadKinematicModel(dir.File("p.xml")));
+  };
+  // dep = -d^2 (d in rad): 0 at d = 0 (interior), -(60 deg)^2 = -1.0966 rad at the end.
+  const double low_deg = -std::pow(M_PI / 3, 2) * 180 / M_PI;
+  EXPECT_THAT(write(StrCat(low_deg - 1e-6, " 1")), ::testing::IsEmpty());
+  const std::vector<std::string> p = write("-70 -1");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_THAT(p[0], ::testing::AllOf(
+                        HasSubstr("has range [-70, -1] deg"),
+                        HasSubstr(StrCat("moves it through [", LimitText(low_deg), ", 0] deg"))));
+}
+
+TEST(ModelCommands, LimitsPrintedSoRangeErrorsNeverContradict) {
+  EXPECT_EQ(LimitText(150.00000000000003), "150");
+  EXPECT_EQ(LimitText(44.699999999999996), "44.7");
+  EXPECT_EQ(LimitText(44.69), "44.69");
+  EXPECT_EQ(LimitText(0.05), "0.05");
+  EXPECT_EQ(LimitText(-0.05), "-0.05");
+  EXPECT_EQ(LimitText(-1e-17), "0");
+  EXPECT_EQ(LimitText(-6.75), "-6.75");
+  // A value outside a limit by more than the accepted 1e-9 prints beyond it.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-200, 200);
+  for (int i = 0; i < 10000; ++i) {
+    const double limit = u(rng);
+    const double value = limit + 1.0000001e-9 * (1 + std::abs(u(rng)) * 1e-3);
+    EXPECT_LT(std::strtod(LimitText(limit).c_str(), nullptr),
+              std::strtod(FormatDouble(value).c_str(), nullptr))
+        << FormatDouble(limit) << " " << FormatDouble(value);
+  }
+  // A model whose limits are not short decimals in degrees (radians in the
+  // file) and a +-0.05 m slide.
+  testing::TempDir dir;
+  testing::WriteFile(dir.File("r.xml"),
+                     "<mujoco><compiler angle=\"radian\"/><worldbody><body name=\"a\">"
+                     "<joint name=\"cmc_abduction\" range=\"-0.5 0.78\" limited=\"true\"/>"
+                     "<joint name=\"slide\" type=\"slide\" range=\"-0.05 0.05\" limited=\"true\"/>"
+                     "<geom size=\"0.1\"/><site name=\"s\"/></body></worldbody></mujoco>");
+  testing::WriteFile(dir.File("r.map.yaml"), "markers:\n  wrist: s\n");
+  const KinematicModel model = LoadKinematicModel(dir.File("r.xml"));
+  const double upper = 0.78 * 180 / M_PI;  // 44.690708...
+  EXPECT_THAT([&] { ParsePoseAssignments(model, {"cmc_abduction=44.7"}); },
+              ::testing::ThrowsMessage<Error>(HasSubstr(
+                  StrCat("44.7 deg is outside the range of 'cmc_abduction': ",
+                         LimitText(-0.5 * 180 / M_PI), " .. ", LimitText(upper), " deg"))));
+  EXPECT_EQ(LimitText(upper), "44.69070802");
+  EXPECT_EQ(LimitText(-0.5 * 180 / M_PI), "-28.647889757");
+  EXPECT_NO_THROW(ParsePoseAssignments(model, {StrCat("cmc_abduction=", LimitText(upper))}));
+  EXPECT_THAT([&] { ParsePoseAssignments(model, {"slide=0.06"}); },
+              ::testing::ThrowsMessage<Error>(
+                  HasSubstr("0.06 m is outside the range of 'slide': -0.05 .. 0.05 m")));
+  std::ostringstream out;
+  ModelInfo(dir.File("r.xml"), "", out);
+  EXPECT_THAT(out.str(), ::testing::ContainsRegex("slide +slide .* -0.05 +0.05 +m"));
+}
+
+TEST(ModelCommands, ValuesMustBeDecimalAndGivenOnce) {
+  const KinematicModel& model = Shipped();
+  for (const std::string bad :
+       {"0x10", "0X1p4", "inf", "-infinity", "nan", " 5", "5 ", "1e", ".", "+", "1,5", "5deg"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THAT(
+        [&] { ParsePoseAssignments(model, {"elbow_flexion=" + bad}); },
+        ::testing::ThrowsMessage<Error>(::testing::AllOf(
+            HasSubstr("--set 'elbow_flexion=" + bad + "'"), HasSubstr("is not a decimal number"))));
+  }
+  EXPECT_THAT([&] { ParseScaleAssignments(model, {"hand=0x1"}); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("is not a decimal number")));
+  EXPECT_THAT([&] { ParsePoseAssignments(model, {"elbow_flexion=1e999"}); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("is not a finite number")));
+  const int elbow = model.CoordinateIndex("elbow_flexion");
+  for (const auto& [text, deg] : std::vector<std::pair<std::string, double>>{
+           {"16", 16}, {"+16", 16}, {"1.6e1", 16}, {"16.", 16}, {".5", 0.5}, {"5E-1", 0.5}}) {
+    SCOPED_TRACE(text);
+    EXPECT_NEAR(ParsePoseAssignments(model, {"elbow_flexion=" + text})[elbow], deg * M_PI / 180,
+                1e-15);
+  }
+  EXPECT_THAT(
+      [&] {
+        ParsePoseAssignments(model, {"elbow_flexion=10", "wrist_flexion=5", "elbow_flexion=20"});
+      },
+      ::testing::ThrowsMessage<Error>(HasSubstr(
+          "--set 'elbow_flexion=20': 'elbow_flexion' is already set by --set 'elbow_flexion=10'")));
+  EXPECT_THAT(
+      [&] {
+        ParseScaleAssignments(model, {"hand=1.1", "hand=1.2"});
+      },
+      ::testing::ThrowsMessage<Error>(HasSubstr("'hand' is already set by --scale 'hand=1.1'")));
+}
+
+TEST(ModelCommands, MissingModelFileIsNamed) {
+  std::ostringstream out;
+  EXPECT_THAT([&] { ModelInfo("missing.xml", "", out); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("model 'missing.xml': no such file")));
+  EXPECT_THAT([&] { ModelInfo("missing.xml", "", out); },
+              ::testing::ThrowsMessage<Error>(::testing::Not(HasSubstr("marker map"))));
+  testing::TempDir dir;
+  EXPECT_THAT([&] { LoadKinematicModel(dir.path()); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("is not a file")));
 }
 
 }  // namespace
