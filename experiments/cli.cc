@@ -180,6 +180,7 @@ void AddReportCommand(CLI::App& app, Action* action) {
   auto no_overlays = std::make_shared<bool>(false);
   auto no_video = std::make_shared<bool>(false);
   auto no_render = std::make_shared<bool>(false);
+  auto no_crop = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "report", "Table II (Markdown, LaTeX, CSV), figures (PNG, SVG) and overlays from a results file");
   cmd->add_option("RESULTS", *results, "combined results file (OUT/results.h5 of handbench run)")->required();
@@ -195,7 +196,10 @@ void AddReportCommand(CLI::App& app, Action* action) {
   cmd->add_option("--overlay-detector", o->overlay_detector, "detector of the overlays (default: the first)");
   cmd->add_option("--overlay-method", o->overlay_method, "method of the overlays (default: the first compared one)");
   cmd->add_option("--overlay-frames", o->overlay_frames, "frames written as PNG (default: first, middle, last)");
-  cmd->add_option("--overlay-scale-down", o->overlay_scale_down, "overlay image = camera image / N")
+  cmd->add_flag("--no-overlay-crop", *no_crop,
+                "overlay views: whole frames, not crops around the hand");
+  cmd->add_option("--overlay-scale-down", o->overlay_scale_down,
+                  "whole-frame overlay view = camera image / N")
       ->capture_default_str();
   cmd->add_flag("--no-video", *no_video, "skip the overlay video");
   cmd->add_option("--video-every", o->video_every_nth_frame, "overlay video: every N-th frame")
@@ -208,6 +212,7 @@ void AddReportCommand(CLI::App& app, Action* action) {
       options.overlays = !*no_overlays;
       options.overlay_video = !*no_video;
       options.render = !*no_render;
+      options.overlay_crop = !*no_crop;
       if (*tables_only) {
         WriteReportTables(*results, options, std::cerr);
       } else {

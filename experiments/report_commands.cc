@@ -174,44 +174,15 @@ std::string UnitOfName(const std::string& name) {
 void WriteGcFigures(const Context& ctx, const std::string& dir, ReportSummary* summary) {
   const std::vector<GcCurveSummary> curves = GcCurvesAcrossSubjects(ctx.records);
   const std::vector<std::string> methods = MethodOrder(ctx.records, ctx.table);
-  std::vector<std::string> detectors;
-  for (const Table2Row& row : ctx.table.rows) {
-    if (!row.is_average) detectors.push_back(row.detector);
-  }
   const std::string lambda = FormatDouble(ctx.config.confidence_threshold);
-  for (const std::string& det : detectors) {
-    Panel panel;
-    panel.title = "Geometric consistency, detector " + det;
-    panel.x_axis.label = "reprojection error threshold d (px)";
-    panel.y_axis.label = "GC q(d, " + lambda + ") (fraction of detections)";
-    panel.y_axis.min = 0;
-    panel.y_axis.max = 1;
-    panel.legend = "lower right";
-    std::vector<std::string> counts;
-    for (size_t m = 0; m < methods.size(); ++m) {
-      for (const GcCurveSummary& c : curves) {
-        if (c.detector != det || c.method != methods[m] || c.band.x.empty()) continue;
-        Series s;
-        s.label = c.band.n >= 2 ? StrCat(c.method, " (mean, 95% CI)") : c.method;
-        s.x = c.band.x;
-        s.y = c.band.mean;
-        if (c.band.n >= 2) {
-          s.band_lower = c.band.lower;
-          s.band_upper = c.band.upper;
-        }
-        s.color = PaletteColor(static_cast<int>(m));
-        panel.series.push_back(s);
-        counts.push_back(StrCat(c.method, ": ", c.band.n, " subject(s), ", c.trials, " trial(s)",
-                                c.failed ? StrCat(", ", c.failed, " failed") : ""));
-      }
-    }
-    if (panel.series.empty()) {
+  for (const Table2Row& row : ctx.table.rows) {
+    if (row.is_average) continue;
+    const std::string& det = row.detector;
+    const Figure fig = GcCurveFigure(curves, det, methods, lambda);
+    if (fig.panels.front().series.empty()) {
       summary->notes.push_back("GC curve of " + det + ": no task has a GC curve (all failed?): no figure");
       continue;
     }
-    panel.note = "Band: 95% CI of the mean across subjects (t). " + Join(counts, "; ");
-    Figure fig;
-    fig.panels.push_back(panel);
     const std::string stem = "figures/gc_curve_" + SafeName(det);
     WriteFigure(fig, dir + "/" + stem);
     summary->files.push_back(stem + ".png");
@@ -360,6 +331,7 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
     p.y_axis.label = label;
     if (metric == gc) p.y_axis.min = 0, p.y_axis.max = 1;
     p.legend = metric == gc ? "lower left" : "upper left";
+    bool few = false;
     for (const SweepSeries& s : series) {
       const size_t m = std::find(order.begin(), order.end(), s.method) - order.begin();
       Series line;
@@ -368,12 +340,19 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
       line.y = s.band.mean;
       line.band_lower = s.band.lower;
       line.band_upper = s.band.upper;
+      for (size_t k = 0; k < s.n_per_point.size(); ++k) {
+        if (s.n_per_point[k] >= kMinGroupsForBand) continue;
+        line.band_lower[k] = line.band_upper[k] = NAN;  // left out of the band
+        few = true;
+      }
       line.markers = true;
       line.color = PaletteColor(static_cast<int>(m));
       p.series.push_back(line);
     }
-    p.note = StrCat("Band: 95% CI of the mean across trials (t); ", series.front().band.n,
-                    " or more trial(s) per point");
+    p.note = StrCat(
+        "Band: 95% CI of the mean across trials (t); ", series.front().band.n,
+        " or more trial(s) per point",
+        few ? StrCat("; no band where a point has fewer than ", kMinGroupsForBand, " trials") : "");
     fig.panels.push_back(p);
   }
   if (fig.panels.empty()) {
@@ -389,19 +368,19 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
 }
 
 // Draws the reconstruction (keypoints, skeleton) and the detections of one
-// camera and frame onto `image` (camera size / s).
-void DrawOverlay(const Camera& camera, const KeypointSet& keypoints, const Reconstruction& rec,
-                 const Observations2D& obs, int t, int c, double lambda, const std::string& caption,
-                 cv::Mat* image) {
-  // Camera pixel centres -> image pixel centres (the image may be scaled down).
-  const double sx = static_cast<double>(camera.width()) / image->cols;
-  const double sy = static_cast<double>(camera.height()) / image->rows;
-  auto to_image = [sx, sy](const Eigen::Vector2d& p) {
-    return cv::Point2d((p.x() + 0.5) / sx - 0.5, (p.y() + 0.5) / sy - 0.5);
+// camera and frame onto `image`, the view of `window`.
+void DrawMarks(const OverlayWindow& window, const Camera& camera, const KeypointSet& keypoints,
+               const Reconstruction& rec, const Observations2D& obs, int t, int c, double lambda,
+               cv::Mat* image) {
+  // Camera pixel centres -> view pixel centres (the view may be scaled down).
+  const double sx = static_cast<double>(window.width) / image->cols;
+  const double sy = static_cast<double>(window.height) / image->rows;
+  auto to_image = [&window, sx, sy](const Eigen::Vector2d& p) {
+    return cv::Point2d((p.x() - window.x + 0.5) / sx - 0.5, (p.y() - window.y + 0.5) / sy - 0.5);
   };
-  const int J = keypoints.size();
+  const int J = std::min(keypoints.size(), rec.keypoints_in_world.num_points());
   std::vector<std::optional<cv::Point2d>> px(J);
-  for (int j = 0; j < J; ++j) {
+  for (int j = 0; j < J && t < rec.keypoints_in_world.num_frames(); ++j) {
     const Eigen::Vector3d p = rec.keypoints_in_world.at(t, j);
     if (!p.allFinite() || !camera.InFront(p)) continue;
     const Eigen::Vector2d q = camera.Project(p);
@@ -419,13 +398,40 @@ void DrawOverlay(const Camera& camera, const KeypointSet& keypoints, const Recon
     }
   }
   for (const auto& [a, b] : keypoints.edges()) {
-    if (px[a] && px[b]) cv::line(*image, fixed(*px[a]), fixed(*px[b]), cv::Scalar(230, 230, 230), 1, cv::LINE_AA, kShift);
+    if (a < J && b < J && px[a] && px[b]) {
+      cv::line(*image, fixed(*px[a]), fixed(*px[b]), cv::Scalar(230, 230, 230), 1, cv::LINE_AA,
+               kShift);
+    }
   }
   for (int j = 0; j < J; ++j) {
     if (px[j]) cv::circle(*image, fixed(*px[j]), 3 * 16, cv::Scalar(255, 90, 20), cv::FILLED, cv::LINE_AA, kShift);
   }
-  cv::putText(*image, caption, cv::Point(6, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1,
-              cv::LINE_AA);
+}
+
+// The caption parts joined by two spaces, as many per line as fit the width.
+void DrawCaption(const std::vector<std::string>& parts, cv::Mat* image) {
+  constexpr double kScale = 0.45;
+  std::vector<std::string> lines;
+  for (const std::string& part : parts) {
+    const std::string longer = lines.empty() ? part : lines.back() + "  " + part;
+    int baseline = 0;
+    const int width = cv::getTextSize(longer, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline).width;
+    if (lines.empty()) {
+      lines.push_back(part);
+    } else if (width <= image->cols - 12) {
+      lines.back() = longer;
+    } else {
+      lines.push_back(part);
+    }
+  }
+  // White on a dark outline: readable on bright and dark frames.
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const cv::Point at(6, 16 + 16 * static_cast<int>(i));
+    cv::putText(*image, lines[i], at, cv::FONT_HERSHEY_SIMPLEX, kScale, cv::Scalar(0, 0, 0), 3,
+                cv::LINE_AA);
+    cv::putText(*image, lines[i], at, cv::FONT_HERSHEY_SIMPLEX, kScale, cv::Scalar(255, 255, 255),
+                1, cv::LINE_AA);
+  }
 }
 
 // The frames of one camera's video, as the overlays ask for them: in
@@ -484,6 +490,31 @@ class VideoFrames {
   int next_ = 0;                                // index of the frame read() returns next
   int end_ = std::numeric_limits<int>::max();  // first index past the video's end
 };
+
+// The mosaic of the camera views: up to 3 views in one row, else (C + 1) / 2
+// per row; every cell as large as the largest view, views at its top-left,
+// black around them.
+int MosaicColumns(int views) { return views <= 3 ? views : (views + 1) / 2; }
+
+cv::Size MosaicSize(const std::vector<OverlayWindow>& windows) {
+  int w = 0, h = 0;
+  for (const OverlayWindow& v : windows)
+    w = std::max(w, v.out_width), h = std::max(h, v.out_height);
+  const int n = static_cast<int>(windows.size());
+  const int cols = MosaicColumns(n);
+  return cv::Size(cols * w, (n + cols - 1) / cols * h);
+}
+
+cv::Mat Mosaic(const std::vector<cv::Mat>& views) {
+  int w = 0, h = 0;
+  for (const cv::Mat& v : views) w = std::max(w, v.cols), h = std::max(h, v.rows);
+  const int n = static_cast<int>(views.size());
+  const int cols = MosaicColumns(n);
+  cv::Mat mosaic((n + cols - 1) / cols * h, cols * w, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (int c = 0; c < n; ++c)
+    views[c].copyTo(mosaic(cv::Rect((c % cols) * w, (c / cols) * h, views[c].cols, views[c].rows)));
+  return mosaic;
+}
 
 // Fig. 3: reprojection overlays on every camera's frame.
 void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::string& dir,
@@ -600,7 +631,7 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
       qpos = QposFromCoordinates(scaled.get(), gt.joint_names, gt.joint_angles, T);
       nq = qpos.size() / T;
       RenderOptions ro;
-      ro.scale_down = s;
+      ro.scale_down = options.overlay_crop ? 1 : s;  // crops are drawn at full resolution
       renderer = std::make_unique<Renderer>(scaled.get(), trial.rig, ro);
       background = "renders of the ground-truth pose (synthetic/render.h)";
     } catch (const Error& e) {
@@ -609,35 +640,52 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
                                       "): drawn on blank frames"));
     }
   }
-  const int W = trial.rig[0].width() / s;
-  const int H = trial.rig[0].height() / s;
-  const int cols = C <= 3 ? C : (C + 1) / 2;
-  const int mosaic_rows = (C + cols - 1) / cols;
+  const double lambda = ctx.config.confidence_threshold;
   // Per camera, the video frames that were not there (first one and count).
   std::vector<std::pair<int, int>> short_video(C, {-1, 0});
-  auto frame_mosaic = [&](int t) {
-    cv::Mat mosaic(mosaic_rows * H, cols * W, CV_8UC3, cv::Scalar(0, 0, 0));
-    for (int c = 0; c < C; ++c) {
-      cv::Mat view;
-      if (videos[c]) {
-        view = videos[c]->Frame(t);
-        if (view.empty()) {
-          if (short_video[c].second++ == 0 || t < short_video[c].first) short_video[c].first = t;
-        } else {
-          cv::resize(view, view, cv::Size(W, H), 0, 0, cv::INTER_AREA);
-        }
-      } else if (renderer) {
-        view = renderer->Render(std::vector<double>(qpos.begin() + t * nq, qpos.begin() + (t + 1) * nq), c);
-        if (view.cols != W || view.rows != H) cv::resize(view, view, cv::Size(W, H));
-      }
-      if (view.empty()) view = cv::Mat(H, W, CV_8UC3, cv::Scalar(40, 40, 40));
-      const double time = t < static_cast<int>(obs.timestamps_s().size()) ? obs.timestamps_s()[t] : t;
-      DrawOverlay(trial.rig[c], trial.keypoints, rec, obs, t, c, ctx.config.confidence_threshold,
-                  StrCat(trial.rig[c].name(), "  frame ", t, "  t=", FormatFixed(time, 2), " s  ", method),
-                  &view);
-      view.copyTo(mosaic(cv::Rect((c % cols) * W, (c / cols) * H, W, H)));
+  // Camera c's background at frame t: camera size (renders: the size they are
+  // made at), empty for a blank frame.
+  auto background_frame = [&](int t, int c) {
+    cv::Mat frame;
+    if (videos[c]) {
+      frame = videos[c]->Frame(t);
+      if (frame.empty() && (short_video[c].second++ == 0 || t < short_video[c].first))
+        short_video[c].first = t;
+    } else if (renderer) {
+      frame = renderer->Render(
+          std::vector<double>(qpos.begin() + t * nq, qpos.begin() + (t + 1) * nq), c);
     }
-    return mosaic;
+    return frame;
+  };
+  // Per camera, where the hand crop found no keypoint ("frame 0", "the video").
+  std::vector<std::vector<std::string>> whole(C);
+  auto windows_for = [&](const std::vector<int>& ts, const std::string& what) {
+    std::vector<OverlayWindow> windows;
+    for (int c = 0; c < C; ++c) {
+      const Camera& cam = trial.rig[c];
+      std::vector<Eigen::Vector2d> points;
+      for (int t = 0; options.overlay_crop && t < static_cast<int>(ts.size()); ++t) {
+        const std::vector<Eigen::Vector2d> p =
+            HandPoints(cam, trial.keypoints, rec, obs, ts[t], c, lambda);
+        points.insert(points.end(), p.begin(), p.end());
+      }
+      windows.push_back(HandWindow(points, cam.width(), cam.height(), s));
+      if (options.overlay_crop && !windows.back().cropped) whole[c].push_back(what);
+    }
+    return windows;
+  };
+  auto frame_mosaic = [&](int t, const std::vector<OverlayWindow>& windows) {
+    std::vector<cv::Mat> views;
+    for (int c = 0; c < C; ++c) {
+      const double time = t < static_cast<int>(obs.timestamps_s().size()) ? obs.timestamps_s()[t] : t;
+      std::vector<std::string> caption = {trial.rig[c].name(), StrCat("frame ", t),
+                                          StrCat("t=", FormatFixed(time, 2), " s"), method};
+      if (options.overlay_crop && !windows[c].cropped)
+        caption.push_back("no hand keypoint: whole frame");
+      views.push_back(OverlayView(background_frame(t, c), windows[c], trial.rig[c], trial.keypoints,
+                                  rec, obs, t, c, lambda, caption));
+    }
+    return Mosaic(views);
   };
   const std::string sub = "overlays/" + SafeName(trial_id) + "__" + SafeName(det) + "__" + SafeName(method);
   MakeDir(dir + "/" + sub);
@@ -645,7 +693,9 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
     char name[64];
     std::snprintf(name, sizeof name, "/frame_%06d.png", t);
     const std::string path = dir + "/" + sub + name;
-    if (!cv::imwrite(path, frame_mosaic(t))) HB_THROW(path, ": cannot write PNG");
+    if (!cv::imwrite(path, frame_mosaic(t, windows_for({t}, StrCat("frame ", t))))) {
+      HB_THROW(path, ": cannot write PNG");
+    }
     summary->files.push_back(sub + name);
   }
   if (options.overlay_video) {
@@ -653,26 +703,42 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
     const double fps = obs.timestamps_s().size() >= 2
                            ? 1.0 / (obs.timestamps_s()[1] - obs.timestamps_s()[0]) / options.video_every_nth_frame
                            : 30.0 / options.video_every_nth_frame;
+    std::vector<int> video_frames;
+    for (int t = 0; t < T; t += options.video_every_nth_frame) video_frames.push_back(t);
+    // One window per camera for the whole video, so that its frames keep one size.
+    const std::vector<OverlayWindow> windows = windows_for(video_frames, "the video");
     cv::VideoWriter writer(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), std::max(1.0, fps),
-                           cv::Size(cols * W, mosaic_rows * H));
+                           MosaicSize(windows));
     if (!writer.isOpened()) HB_THROW(path, ": OpenCV cannot open an MJPG video writer");
-    int n = 0;
-    for (int t = 0; t < T; t += options.video_every_nth_frame, ++n) writer.write(frame_mosaic(t));
+    for (int t : video_frames) writer.write(frame_mosaic(t, windows));
     writer.release();
     summary->files.push_back(sub + "/overlay.avi");
-    log << "report: overlay video of " << n << " frames x " << C << " cameras\n";
+    log << "report: overlay video of " << video_frames.size() << " frames x " << C << " cameras\n";
   }
   for (int c = 0; c < C; ++c) {
+    if (!whole[c].empty()) {
+      summary->notes.push_back(
+          StrCat("overlays: camera '", trial.rig[c].name(),
+                 "': no hand keypoint (projected or detected) inside the image in ",
+                 Join(whole[c], ", "), ": drawn as the whole frame at 1/", s));
+    }
     if (short_video[c].second == 0) continue;
     summary->notes.push_back(StrCat("overlays: camera '", trial.rig[c].name(), "': video ",
                                     trial.video_paths[c], " ends after ", videos[c]->frames_found(),
                                     " frames; ", short_video[c].second, " overlay frame(s) from frame ",
                                     short_video[c].first, " on are drawn on blank frames"));
   }
-  summary->notes.push_back(StrCat("overlays: trial ", trial_id, ", detector ", det, ", method ", method,
-                                  ", on ", background, "; blue dots = the reconstruction's keypoints, "
-                                  "white lines = skeleton edges, green crosses = detections with confidence > ",
-                                  FormatDouble(ctx.config.confidence_threshold)));
+  const std::string views =
+      options.overlay_crop
+          ? StrCat("each view cropped to the hand keypoints at full resolution (at most ",
+                   kOverlayMaxViewPx, " px; docs/reports.md)")
+          : StrCat("whole frames at 1/", s, " (--no-overlay-crop)");
+  summary->notes.push_back(
+      StrCat("overlays: trial ", trial_id, ", detector ", det, ", method ", method, ", on ",
+             background, ", ", views,
+             "; blue dots = the reconstruction's keypoints, "
+             "white lines = skeleton edges, green crosses = detections with confidence > ",
+             FormatDouble(ctx.config.confidence_threshold)));
 }
 
 std::string Describe(const std::string& file) {
@@ -707,6 +773,143 @@ void WriteIndex(const Context& ctx, const std::string& dir, const std::string& n
 }
 
 }  // namespace
+
+Figure GcCurveFigure(const std::vector<GcCurveSummary>& curves, const std::string& detector,
+                     const std::vector<std::string>& methods, const std::string& lambda_text) {
+  Panel panel;
+  panel.title = "Geometric consistency, detector " + detector;
+  panel.x_axis.label = "reprojection error threshold d (px)";
+  panel.y_axis.label = "GC q(d, " + lambda_text + ") (fraction of detections)";
+  panel.y_axis.min = 0;
+  panel.y_axis.max = 1;
+  panel.legend = "lower right";
+  std::vector<std::string> counts, banded, per_trial;
+  for (size_t m = 0; m < methods.size(); ++m) {
+    for (const GcCurveSummary& c : curves) {
+      if (c.detector != detector || c.method != methods[m] || c.band.x.empty()) continue;
+      const bool band = c.band.n >= kMinGroupsForBand;
+      const bool thin = !band && c.trials >= 2;
+      Series s;
+      s.label = band   ? c.method + " (mean, 95% CI)"
+                : thin ? c.method + " (mean; thin: trials)"
+                       : c.method;
+      s.x = c.band.x;
+      s.y = c.band.mean;
+      if (band) s.band_lower = c.band.lower, s.band_upper = c.band.upper;
+      s.color = PaletteColor(static_cast<int>(m));
+      (band ? banded : per_trial).push_back(c.method);
+      for (size_t k = 0; thin && k < c.trial_curves.size(); ++k) {
+        Series trial;
+        trial.x = c.band.x;
+        trial.y = c.trial_curves[k];
+        trial.color = s.color;
+        trial.line_width_px = 1;
+        panel.series.push_back(trial);
+      }
+      panel.series.push_back(s);
+      counts.push_back(StrCat(c.method, ": ", c.band.n, " subject(s), ", c.trials, " trial(s)",
+                              c.failed ? StrCat(", ", c.failed, " failed") : ""));
+    }
+  }
+  std::vector<std::string> note;
+  if (!banded.empty()) note.push_back("Band: 95% CI of the mean across subjects (t).");
+  if (!per_trial.empty()) {
+    note.push_back(StrCat(
+        Join(per_trial, ", "), ": n < ", kMinGroupsForBand,
+        " subjects: curves per trial, no CI (a t interval over 2 subjects spans the plot)."));
+  }
+  if (!counts.empty()) panel.note = Join(note, " ") + " " + Join(counts, "; ");
+  Figure fig;
+  fig.panels.push_back(panel);
+  return fig;
+}
+
+OverlayWindow WholeFrameWindow(int image_width, int image_height, int scale_down) {
+  OverlayWindow w;
+  w.width = image_width;
+  w.height = image_height;
+  w.out_width = std::max(1, image_width / std::max(1, scale_down));
+  w.out_height = std::max(1, image_height / std::max(1, scale_down));
+  return w;
+}
+
+OverlayWindow HandWindow(const std::vector<Eigen::Vector2d>& points, int image_width,
+                         int image_height, int scale_down) {
+  // Pixel centres are integers: the image covers [-0.5, size - 0.5).
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (const Eigen::Vector2d& p : points) {
+    if (!p.allFinite() || p.x() < -0.5 || p.y() < -0.5 || p.x() >= image_width - 0.5 ||
+        p.y() >= image_height - 0.5)
+      continue;
+    x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x());
+    y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
+  }
+  if (!(x0 <= x1)) return WholeFrameWindow(image_width, image_height, scale_down);
+  const double side = std::max(x1 - x0, y1 - y0);
+  const int crop =
+      std::max(kOverlayMinCropPx, static_cast<int>(std::ceil((1 + 2 * kOverlayCropMargin) * side)));
+  OverlayWindow w;
+  w.cropped = true;
+  w.width = std::min(crop, image_width);
+  w.height = std::min(crop, image_height);
+  // Centred on the box (the centre of columns x .. x + width - 1 is
+  // x + (width - 1) / 2), then shifted inside the image.
+  w.x = std::clamp(static_cast<int>(std::lround((x0 + x1 - (w.width - 1)) / 2)), 0,
+                   image_width - w.width);
+  w.y = std::clamp(static_cast<int>(std::lround((y0 + y1 - (w.height - 1)) / 2)), 0,
+                   image_height - w.height);
+  const double f =
+      std::min(1.0, static_cast<double>(kOverlayMaxViewPx) / std::max(w.width, w.height));
+  w.out_width = std::max(1, static_cast<int>(std::lround(w.width * f)));
+  w.out_height = std::max(1, static_cast<int>(std::lround(w.height * f)));
+  return w;
+}
+
+std::vector<Eigen::Vector2d> HandPoints(const Camera& camera, const KeypointSet& keypoints,
+                                        const Reconstruction& rec, const Observations2D& obs, int t,
+                                        int c, double lambda) {
+  std::vector<Eigen::Vector2d> points;
+  const Points3D& world = rec.keypoints_in_world;
+  for (int j : keypoints.hand_indices()) {
+    if (t < world.num_frames() && j < world.num_points()) {
+      const Eigen::Vector3d p = world.at(t, j);
+      if (p.allFinite() && camera.InFront(p)) points.push_back(camera.Project(p));
+    }
+    if (c < obs.num_cameras() && t < obs.num_frames() && j < obs.num_keypoints()) {
+      const Detection2D& d = obs.at(t, c, j);
+      if (!d.IsMissing() && d.confidence > lambda) points.emplace_back(d.u, d.v);
+    }
+  }
+  return points;
+}
+
+cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Camera& camera,
+                    const KeypointSet& keypoints, const Reconstruction& rec,
+                    const Observations2D& obs, int t, int c, double lambda,
+                    const std::vector<std::string>& caption) {
+  const cv::Size out(window.out_width, window.out_height);
+  cv::Mat view;
+  if (frame.empty()) {
+    view = cv::Mat(out, CV_8UC3, cv::Scalar(40, 40, 40));
+  } else if (!window.cropped && frame.size() == out) {
+    view = frame.clone();
+  } else if (frame.cols == camera.width() && frame.rows == camera.height()) {
+    const cv::Mat part = frame(cv::Rect(window.x, window.y, window.width, window.height));
+    if (part.size() == out) {
+      view = part.clone();
+    } else {
+      cv::resize(part, view, out, 0, 0, cv::INTER_AREA);
+    }
+  } else {
+    HB_THROW("OverlayView: camera '", camera.name(), "': the frame is ", frame.cols, "x",
+             frame.rows, " px; expected the camera's ", camera.width(), "x", camera.height(), " px",
+             window.cropped ? std::string()
+                            : StrCat(" or the view's ", out.width, "x", out.height, " px"));
+  }
+  DrawMarks(window, camera, keypoints, rec, obs, t, c, lambda, &view);
+  DrawCaption(caption, &view);
+  return view;
+}
 
 void ReportOptions::Check() const {
   if (overlay_scale_down < 1) HB_THROW("--overlay-scale-down = ", overlay_scale_down, "; must be >= 1");

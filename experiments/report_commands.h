@@ -9,9 +9,17 @@
 // The comparison (baseline, tests) and the row/column order come from the
 // experiment config recorded in the file's /meta; options override them.
 
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
 #include <ostream>
 #include <string>
 #include <vector>
+
+#include "core/camera.h"
+#include "core/data.h"
+#include "core/keypoint_set.h"
+#include "results/plot.h"
+#include "results/report.h"
 
 namespace hb {
 
@@ -32,7 +40,10 @@ struct ReportOptions {
   std::string overlay_detector;    // "" = the first detector label
   std::string overlay_method;      // "" = the first compared (non-baseline) method
   std::vector<int> overlay_frames;  // PNG frames; empty = first, middle and last
-  int overlay_scale_down = 4;       // overlay image = camera image / this
+  // Each view cropped to the hand's keypoints at full resolution
+  // (HandWindow); false = every view is the whole frame at 1/overlay_scale_down.
+  bool overlay_crop = true;
+  int overlay_scale_down = 4;       // whole-frame views = camera image / this
   bool overlay_video = true;        // also an MJPG .avi of every video_every_nth frame
   int video_every_nth_frame = 10;
   bool render = true;  // synthetic trials: render the ground-truth pose (EGL); false = blank frames
@@ -49,6 +60,60 @@ struct ReportSummary {
   std::vector<std::string> files;
   std::vector<std::string> notes;
 };
+
+// Fig. 5 for one detector: the GC curve of every method of `curves` on it,
+// in `methods` order (colour k = methods[k]). A method with at least
+// kMinGroupsForBand subjects gets its mean and the 95% t band across
+// subjects; one with fewer gets its mean and, with 2 or more trials, each
+// trial's curve as a thin line and no band, and the note says so. The one
+// panel has no series when no method has a curve on the detector.
+Figure GcCurveFigure(const std::vector<GcCurveSummary>& curves, const std::string& detector,
+                     const std::vector<std::string>& methods, const std::string& lambda_text);
+
+// Reprojection overlay views (docs/reports.md, "Reprojection overlays").
+// The camera pixels a view shows, columns [x, x + width) and rows
+// [y, y + height), and the size it is drawn at.
+struct OverlayWindow {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+  int out_width = 0;
+  int out_height = 0;
+  bool cropped = false;  // false: the whole frame (cropping off, or no hand keypoint in the view)
+};
+// The hand crop: the bounding box of the points, its larger side s grown by
+// kOverlayCropMargin x s on every side, made a square of side
+// max((1 + 2 kOverlayCropMargin) s, kOverlayMinCropPx) (cut to the image
+// where the image is smaller), centred on the box and shifted to lie inside
+// the image; drawn at full resolution, scaled down only to make its larger
+// side kOverlayMaxViewPx.
+constexpr double kOverlayCropMargin = 0.25;
+constexpr int kOverlayMinCropPx = 320;
+constexpr int kOverlayMaxViewPx = 800;
+// The crop around `points` (camera pixels; non-finite ones and ones outside
+// the image are ignored) in an image_width x image_height camera image; with
+// no point left, WholeFrameWindow(image_width, image_height, scale_down).
+OverlayWindow HandWindow(const std::vector<Eigen::Vector2d>& points, int image_width,
+                         int image_height, int scale_down);
+// The whole image at 1/scale_down (at least 1 x 1 px), cropped = false.
+OverlayWindow WholeFrameWindow(int image_width, int image_height, int scale_down);
+// The hand keypoints (keypoints.hand_indices()) of camera c at frame t that a
+// view draws: the reconstruction's points projected through the camera, and
+// the detections with confidence > lambda. Camera pixels.
+std::vector<Eigen::Vector2d> HandPoints(const Camera& camera, const KeypointSet& keypoints,
+                                        const Reconstruction& rec, const Observations2D& obs, int t,
+                                        int c, double lambda);
+// One camera's overlay view: `frame` (BGR, the camera's size; or already
+// out_width x out_height for a whole-frame window; empty = a blank grey
+// frame) cut to `window`, resized to its output size, with the
+// reconstruction (blue dots, white skeleton edges), the detections with
+// confidence > lambda (green crosses) and `caption` (parts joined by two
+// spaces, wrapped to the view width) drawn on it. Size out_width x out_height.
+cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Camera& camera,
+                    const KeypointSet& keypoints, const Reconstruction& rec,
+                    const Observations2D& obs, int t, int c, double lambda,
+                    const std::vector<std::string>& caption);
 
 // Writes the whole report. Throws hb::Error for an unreadable results file
 // (naming it), a baseline or method not in the file (naming the known ones),

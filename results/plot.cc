@@ -24,7 +24,6 @@ constexpr double kPanelTitlePx = 14;
 constexpr double kAxisLabelPx = 13;
 constexpr double kTickPx = 11;
 constexpr double kLegendPx = 12;
-constexpr double kNotePx = 11;
 
 // A label drawn on the figure, kept for the SVG's text layer.
 struct TextItem {
@@ -93,6 +92,69 @@ class Painter {
   cairo_t* cr_;
   std::vector<TextItem>* texts_;
 };
+
+// Text widths in the figures' font on a scratch image surface (the layout is
+// computed before any drawing surface exists).
+class TextMeasure {
+ public:
+  TextMeasure()
+      : surface_(cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1), cairo_surface_destroy),
+        cr_(cairo_create(surface_.get()), cairo_destroy),
+        painter_(cr_.get(), nullptr) {}
+  double Width(const std::string& text, double size_px) {
+    return painter_.TextWidth(text, size_px);
+  }
+
+ private:
+  std::unique_ptr<cairo_surface_t, void (*)(cairo_surface_t*)> surface_;
+  std::unique_ptr<cairo_t, void (*)(cairo_t*)> cr_;
+  Painter painter_;
+};
+
+// Length of the first UTF-8 character of `s` at `pos`.
+size_t CharLength(const std::string& s, size_t pos) {
+  size_t n = 1;
+  while (pos + n < s.size() && (static_cast<unsigned char>(s[pos + n]) & 0xC0) == 0x80) ++n;
+  return n;
+}
+
+// Breaks a word wider than `max_width_px` between characters: every piece
+// but the last is added to `lines`, the last (which fits) is returned.
+std::string BreakWord(TextMeasure* measure, std::string word, double size_px, double max_width_px,
+                      std::vector<std::string>* lines) {
+  while (measure->Width(word, size_px) > max_width_px) {
+    size_t cut = CharLength(word, 0);  // at least one character per line
+    for (size_t next = cut; next < word.size(); next += CharLength(word, next)) {
+      if (measure->Width(word.substr(0, next), size_px) > max_width_px) break;
+      cut = next;
+    }
+    if (cut >= word.size()) break;
+    lines->push_back(word.substr(0, cut));
+    word = word.substr(cut);
+  }
+  return word;
+}
+
+std::vector<std::string> Wrap(TextMeasure* measure, const std::string& text, double size_px,
+                              double max_width_px) {
+  std::vector<std::string> lines;
+  std::istringstream paragraphs(text);
+  for (std::string paragraph; std::getline(paragraphs, paragraph);) {
+    std::istringstream words(paragraph);
+    std::string line;
+    for (std::string word; words >> word;) {
+      const std::string longer = line.empty() ? word : line + " " + word;
+      if (measure->Width(longer, size_px) <= max_width_px) {
+        line = longer;
+        continue;
+      }
+      if (!line.empty()) lines.push_back(line);
+      line = BreakWord(measure, word, size_px, max_width_px, &lines);
+    }
+    if (!line.empty()) lines.push_back(line);
+  }
+  return lines;
+}
 
 int Rows(const Figure& f) {
   return static_cast<int>((f.panels.size() + f.columns - 1) / f.columns);
@@ -237,8 +299,10 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
                 HAlign::kCenter, VAlign::kBaseline, false, true);
   painter->Text(panel.title, (L.left_px + L.right_px) / 2, L.top_px - 8, kPanelTitlePx,
                 HAlign::kCenter, VAlign::kBaseline, true);
-  painter->Text(panel.note, L.left_px, L.bottom_px + 54, kNotePx, HAlign::kLeft, VAlign::kBaseline,
-                false, false, {0.4, 0.4, 0.4});
+  for (size_t i = 0; i < L.note_lines.size(); ++i) {
+    painter->Text(L.note_lines[i], L.left_px, L.bottom_px + 54 + i * kNoteLinePx, kNoteFontPx,
+                  HAlign::kLeft, VAlign::kBaseline, false, false, {0.4, 0.4, 0.4});
+  }
 
   // Legend.
   std::vector<const Series*> entries;
@@ -376,22 +440,37 @@ double PanelLayout::PixelY(double y) const {
   return bottom_px - (y - y_min) / (y_max - y_min) * (bottom_px - top_px);
 }
 
-std::vector<PanelLayout> LayoutFigure(const Figure& figure) {
+namespace {
+
+// The panel layouts and the height the wrapped notes add to the image.
+std::vector<PanelLayout> Layout(const Figure& figure, double* extra_height_px) {
   figure.Check();
   const int rows = Rows(figure);
   const double title_h = figure.title.empty() ? 6 : 8 + kFigureTitlePx + 10;
   const double cell_w = static_cast<double>(figure.width_px) / figure.columns;
   const double cell_h = (figure.height_px - title_h) / rows;
-  std::vector<PanelLayout> out;
+  std::vector<PanelLayout> out(figure.panels.size());
+  // Notes first: a row of panels is as much taller as its longest note needs.
+  TextMeasure measure;
+  std::vector<double> row_extra(rows, 0);
   for (size_t i = 0; i < figure.panels.size(); ++i) {
-    const Panel& p = figure.panels[i];
-    const int r = static_cast<int>(i) / figure.columns;
-    const int c = static_cast<int>(i) % figure.columns;
-    PanelLayout L;
-    const double x0 = c * cell_w;
-    const double y0 = title_h + r * cell_h;
+    PanelLayout& L = out[i];
+    const double x0 = (static_cast<int>(i) % figure.columns) * cell_w;
     L.left_px = x0 + 74;
     L.right_px = x0 + cell_w - 18;
+    if (figure.panels[i].note.empty() || L.right_px - L.left_px < 20) continue;
+    L.note_lines = Wrap(&measure, figure.panels[i].note, kNoteFontPx, L.right_px - L.left_px);
+    double& extra = row_extra[static_cast<int>(i) / figure.columns];
+    extra = std::max(extra, (static_cast<double>(L.note_lines.size()) - 1) * kNoteLinePx);
+  }
+  std::vector<double> row_top(rows, title_h);
+  for (int r = 1; r < rows; ++r) row_top[r] = row_top[r - 1] + cell_h + row_extra[r - 1];
+  *extra_height_px = 0;
+  for (double e : row_extra) *extra_height_px += e;
+  for (size_t i = 0; i < figure.panels.size(); ++i) {
+    const Panel& p = figure.panels[i];
+    PanelLayout& L = out[i];
+    const double y0 = row_top[static_cast<int>(i) / figure.columns];
     L.top_px = y0 + (p.title.empty() ? 10 : 12 + kPanelTitlePx + 6);
     L.bottom_px = y0 + cell_h - (p.note.empty() ? 46 : 62);
     if (L.right_px - L.left_px < 20 || L.bottom_px - L.top_px < 20) {
@@ -404,9 +483,31 @@ std::vector<PanelLayout> LayoutFigure(const Figure& figure) {
     AxisRange(p.x_axis, lo, hi, &L.x_min, &L.x_max, &L.x_ticks);
     Extent(p, true, &lo, &hi);
     AxisRange(p.y_axis, lo, hi, &L.y_min, &L.y_max, &L.y_ticks);
-    out.push_back(L);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<PanelLayout> LayoutFigure(const Figure& figure) {
+  double extra = 0;
+  return Layout(figure, &extra);
+}
+
+int FigureHeightPx(const Figure& figure) {
+  double extra = 0;
+  Layout(figure, &extra);
+  return figure.height_px + static_cast<int>(std::ceil(extra));
+}
+
+double TextWidthPx(const std::string& text, double size_px) {
+  TextMeasure measure;
+  return measure.Width(text, size_px);
+}
+
+std::vector<std::string> WrapText(const std::string& text, double size_px, double max_width_px) {
+  TextMeasure measure;
+  return Wrap(&measure, text, size_px, max_width_px);
 }
 
 std::vector<double> NiceTicks(double lo, double hi, int target) {
@@ -452,7 +553,7 @@ void DrawFigure(void* cairo_context, const Figure& figure) {
 void WriteFigurePng(const Figure& figure, const std::string& path) {
   figure.Check();
   std::unique_ptr<cairo_surface_t, void (*)(cairo_surface_t*)> surface(
-      cairo_image_surface_create(CAIRO_FORMAT_RGB24, figure.width_px, figure.height_px),
+      cairo_image_surface_create(CAIRO_FORMAT_RGB24, figure.width_px, FigureHeightPx(figure)),
       cairo_surface_destroy);
   CheckStatus(cairo_surface_status(surface.get()), path, "create an image surface");
   std::unique_ptr<cairo_t, void (*)(cairo_t*)> cr(cairo_create(surface.get()), cairo_destroy);
@@ -467,7 +568,7 @@ void WriteFigureSvg(const Figure& figure, const std::string& path) {
   std::vector<TextItem> texts;
   {
     std::unique_ptr<cairo_surface_t, void (*)(cairo_surface_t*)> surface(
-        cairo_svg_surface_create(path.c_str(), figure.width_px, figure.height_px),
+        cairo_svg_surface_create(path.c_str(), figure.width_px, FigureHeightPx(figure)),
         cairo_surface_destroy);
     CheckStatus(cairo_surface_status(surface.get()), path, "create an SVG surface");
     std::unique_ptr<cairo_t, void (*)(cairo_t*)> cr(cairo_create(surface.get()), cairo_destroy);

@@ -63,11 +63,16 @@ struct Panel {
   // Legend corner: "upper right", "upper left", "lower right", "lower left",
   // or "none".
   std::string legend = "upper right";
-  std::string note;  // small grey text under the axes box (e.g. "n = 2 subjects"), "" = none
+  // Small grey text under the axes box (e.g. "n = 2 subjects"), "" = none.
+  // Wrapped at spaces to the width of the axes box (PanelLayout::note_lines);
+  // every line after the first makes the image taller (FigureHeightPx).
+  std::string note;
 };
 
 struct Figure {
-  int width_px = 900;   // image size, pixels (PNG) / points (SVG)
+  // Image size, pixels (PNG) / points (SVG). The height is that with
+  // one-line notes: wrapped notes add to it (FigureHeightPx).
+  int width_px = 900;
   int height_px = 560;
   std::string title;    // over all panels, "" = none
   int columns = 1;      // panels are laid out row by row, `columns` per row
@@ -90,6 +95,10 @@ struct PanelLayout {
   double y_max = 1;
   std::vector<double> x_ticks;  // tick positions, axis units
   std::vector<double> y_ticks;
+  // The panel's note wrapped to the axes box width: each line fits in
+  // [left_px, right_px] (a word wider than that is broken between
+  // characters). Empty without a note.
+  std::vector<std::string> note_lines;
   // Data -> image pixels (y grows downwards in the image).
   double PixelX(double x) const;
   double PixelY(double y) const;
@@ -97,6 +106,20 @@ struct PanelLayout {
 
 // The layout DrawFigure uses, one per panel (after Check()).
 std::vector<PanelLayout> LayoutFigure(const Figure& figure);
+
+// The image height: height_px plus one note line height for every line a
+// panel's wrapped note has beyond the first (the tallest note of each row of
+// panels counts), so that long notes are never cut off.
+int FigureHeightPx(const Figure& figure);
+
+// The advance width of `text` at `size_px` in the figures' font, pixels
+// (cairo_text_extents), and `text` broken at spaces into lines no wider than
+// `max_width_px` (a word wider than that is broken between characters).
+double TextWidthPx(const std::string& text, double size_px);
+std::vector<std::string> WrapText(const std::string& text, double size_px, double max_width_px);
+// The font size and line spacing of panel notes, pixels.
+constexpr double kNoteFontPx = 11;
+constexpr double kNoteLinePx = 15;
 
 // "Nice" tick positions covering [lo, hi]: steps of 1, 2 or 5 x 10^k, about
 // `target` ticks; the first tick <= lo, the last >= hi. lo == hi is widened.

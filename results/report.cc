@@ -833,6 +833,8 @@ std::vector<GcCurveSummary> GcCurvesAcrossSubjects(const std::vector<TaskRecord>
         if (mean.empty()) mean.assign(x.size(), 0);
         for (size_t k = 0; k < x.size(); ++k) mean[k] += r->gc_curve[k] / tasks.size();
         ++s.trials;
+        s.trial_curves.push_back(r->gc_curve);
+        s.trial_ids.push_back(r->trial_id);
       }
       per_subject.push_back(mean);
       s.subjects.push_back(subject);

@@ -178,7 +178,16 @@ struct GcCurveSummary {
   std::vector<std::string> subjects;
   int trials = 0;                 // ok tasks with a curve
   int failed = 0;                 // failed tasks (not in the curve)
+  // The ok tasks' own curves (x = band.x), by subject then record order, and
+  // their trial ids: what a figure draws when band.n < kMinGroupsForBand.
+  std::vector<std::vector<double>> trial_curves;
+  std::vector<std::string> trial_ids;
 };
+// The fewest groups (subjects, trials) for which a report figure draws a t
+// confidence band. With n = 2 the 95% t quantile is 12.7 (1 degree of
+// freedom): the band spans the whole plot and says nothing; below this the
+// figures draw the individual curves or points instead and say so.
+constexpr int kMinGroupsForBand = 3;
 // For every (detector, method) of the records with curves. Tasks whose
 // curve thresholds differ from the first one's are an hb::Error naming them.
 std::vector<GcCurveSummary> GcCurvesAcrossSubjects(const std::vector<TaskRecord>& records,

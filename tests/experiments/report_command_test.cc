@@ -133,13 +133,17 @@ TEST_F(ReportCommand, WritesTablesFiguresOverlaysAndAnIndex) {
   const cv::Mat gc = cv::imread(out + "/" + gc_stem + ".png");
   ASSERT_FALSE(gc.empty());
   EXPECT_EQ(gc.cols, 900);
-  EXPECT_EQ(gc.rows, 560);
+  EXPECT_GE(gc.rows, 560);  // taller by a line per wrapped note line
   cv::Mat gray;
   cv::cvtColor(gc, gray, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(gray < 128), 500);
   const std::string svg = testing::ReadFile(out + "/" + gc_stem + ".svg");
   EXPECT_THAT(svg, HasSubstr(">reprojection error threshold d (px)</text>"));
-  for (const std::string& m : run.methods) EXPECT_THAT(svg, HasSubstr(">" + m + " (mean, 95% CI)</text>"));
+  // The quickstart has 2 subjects: per-trial curves, no band (3 or more: the band).
+  for (const std::string& m : run.methods) {
+    EXPECT_THAT(svg, ::testing::AnyOf(HasSubstr(">" + m + " (mean, 95% CI)</text>"),
+                                      HasSubstr(">" + m + " (mean; thin: trials)</text>")));
+  }
   std::string xml;
   if (testing::RunCommand("command -v xmllint", &xml) == 0) {
     EXPECT_EQ(testing::RunCommand("xmllint --noout " + out + "/" + gc_stem + ".svg", &xml), 0) << xml;
@@ -149,14 +153,27 @@ TEST_F(ReportCommand, WritesTablesFiguresOverlaysAndAnIndex) {
   EXPECT_THAT(angles, HasSubstr(">ground truth</text>"));
   EXPECT_THAT(angles, HasSubstr(">angle (deg)</text>"));
 
-  // Overlay mosaic: every camera at 1/4 of its size, (C + 1) / 2 views per row.
+  // Overlay mosaic: every camera's view cropped to its hand keypoints
+  // (HandWindow), cells as large as the largest view, (C + 1) / 2 per row.
   const int C = static_cast<int>(run.rig.size());
   const int cols = C <= 3 ? C : (C + 1) / 2;
-  const int W = run.rig[0].width() / 4, H = run.rig[0].height() / 4;
+  const ResultFile file = ResultFile::Open(Results());
+  const KeypointSet keypoints = file.ReadTrial(run.trial).keypoints;
+  const Reconstruction rec = file.ReadReconstruction(run.trial, run.detector, run.best_method);
+  const Observations2D obs = file.ReadObservations(run.trial, run.detector);
+  int W = 0, H = 0;
+  for (int c = 0; c < C; ++c) {
+    const OverlayWindow w = HandWindow(HandPoints(run.rig[c], keypoints, rec, obs, mid, c, 0.5),
+                                       run.rig[c].width(), run.rig[c].height(), 4);
+    EXPECT_TRUE(w.cropped) << c;
+    EXPECT_LE(std::max(w.out_width, w.out_height), kOverlayMaxViewPx);
+    W = std::max(W, w.out_width), H = std::max(H, w.out_height);
+  }
   const cv::Mat overlay = cv::imread(out + "/" + overlay_dir + mid_name);
   ASSERT_FALSE(overlay.empty());
   EXPECT_EQ(overlay.cols, cols * W);
   EXPECT_EQ(overlay.rows, (C + cols - 1) / cols * H);
+  EXPECT_THAT(index, HasSubstr("each view cropped to the hand keypoints"));
   // The keypoint dots (BGR 255, 90, 20) are drawn.
   cv::Mat dots;
   cv::inRange(overlay, cv::Scalar(200, 50, 0), cv::Scalar(255, 130, 60), dots);
@@ -164,7 +181,18 @@ TEST_F(ReportCommand, WritesTablesFiguresOverlaysAndAnIndex) {
   cv::VideoCapture video(out + "/" + overlay_dir + "/overlay.avi");
   ASSERT_TRUE(video.isOpened());
   EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_COUNT), (run.frames + 99) / 100);  // frames 0, 100, ...
-  EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_WIDTH), cols * W);
+  // The video: one crop per camera around its hand keypoints in all the video's frames.
+  int video_w = 0;
+  for (int c = 0; c < C; ++c) {
+    std::vector<Eigen::Vector2d> points;
+    for (int t = 0; t < run.frames; t += 100) {
+      const std::vector<Eigen::Vector2d> p = HandPoints(run.rig[c], keypoints, rec, obs, t, c, 0.5);
+      points.insert(points.end(), p.begin(), p.end());
+    }
+    video_w =
+        std::max(video_w, HandWindow(points, run.rig[c].width(), run.rig[c].height(), 4).out_width);
+  }
+  EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_WIDTH), cols * video_w);
 }
 
 TEST_F(ReportCommand, BadInputGivesClearErrors) {
@@ -279,7 +307,27 @@ TEST(Report, GcColumnFallsBackToTheLargestThreshold) {
   EXPECT_THAT(md, HasSubstr("0.500 ± 0.100"));  // a: 0.4, 0.5, 0.6
 }
 
+// The text of an SVG figure's text layer, labels joined by spaces and
+// unescaped: wrapped notes read as one sentence.
+std::string SvgText(const std::string& svg) {
+  std::string text;
+  for (size_t open = svg.find("<text "); open != std::string::npos;
+       open = svg.find("<text ", open + 1)) {
+    const size_t begin = svg.find('>', open) + 1;
+    text += (text.empty() ? "" : " ") + svg.substr(begin, svg.find("</text>", begin) - begin);
+  }
+  for (const auto& [escaped, plain] :
+       {std::make_pair("&lt;", "<"), std::make_pair("&gt;", ">"), std::make_pair("&quot;", "\""),
+        std::make_pair("&apos;", "'"), std::make_pair("&amp;", "&")}) {
+    for (size_t at = text.find(escaped); at != std::string::npos; at = text.find(escaped, at + 1)) {
+      text.replace(at, std::string(escaped).size(), plain);
+    }
+  }
+  return text;
+}
+
 // A hand-made sweep: the error-against-noise figure, x = the swept value.
+// The last point has 2 trials: no band there.
 TEST(Report, SweepGivesTheErrorAgainstNoiseFigure) {
   testing::TempDir dir;
   const std::string path = dir.File("results.h5");
@@ -289,7 +337,7 @@ TEST(Report, SweepGivesTheErrorAgainstNoiseFigure) {
     meta.config_yaml = "name: x\ncompare: {baseline: a, tests: [paired_t]}\n";
     f.WriteMeta(meta);
     for (int p = 0; p < 3; ++p) {
-      for (int t = 0; t < 3; ++t) {
+      for (int t = 0; t < (p == 2 ? 2 : 3); ++t) {
         for (const char* m : {"a", "b"}) {
           TaskRecord r;
           r.id = StrCat("p", p, "t", t, m);
@@ -313,12 +361,169 @@ TEST(Report, SweepGivesTheErrorAgainstNoiseFigure) {
   const cv::Mat fig = cv::imread(o.out_dir + "/figures/error_vs_sweep.png");
   ASSERT_FALSE(fig.empty());
   EXPECT_EQ(fig.cols, 2 * 430);  // two panels: pixel MPJPE and GC (no ground truth)
-  EXPECT_EQ(fig.rows, 470);
+  EXPECT_GE(fig.rows, 470);      // taller by a line per wrapped note line
   const std::string svg = testing::ReadFile(o.out_dir + "/figures/error_vs_sweep.svg");
+  EXPECT_THAT(svg, HasSubstr("viewBox=\"0 0 860 " + std::to_string(fig.rows) + "\""));
+  EXPECT_THAT(SvgText(svg),
+              HasSubstr("2 or more trial(s) per point; no band where a point has fewer than 3 "
+                        "trials"));
   EXPECT_THAT(svg, HasSubstr(">detectors.0.epe_px (px)</text>"));
   EXPECT_THAT(svg, HasSubstr(">det / b</text>"));
   EXPECT_THAT(testing::ReadFile(o.out_dir + "/table2.md"), HasSubstr("| det@p2 (detectors.0.epe_px=8) |"));
   EXPECT_THAT(testing::ReadFile(o.out_dir + "/README.md"), HasSubstr("`figures/error_vs_sweep.svg`"));
+}
+
+// GC records of one detector "det": method a on 2 subjects (a t band over 2
+// subjects would span the plot), method b on 3.
+std::vector<TaskRecord> GcRecords() {
+  std::vector<TaskRecord> records;
+  const std::vector<std::vector<double>> a = {{0, 0.2, 0.4}, {0, 0.8, 1.0}};
+  const std::vector<std::vector<double>> b = {{0, 0.5, 0.9}, {0, 0.6, 0.9}, {0, 0.55, 0.95}};
+  for (const auto& [method, curves] : {std::make_pair("a", a), std::make_pair("b", b)}) {
+    for (size_t k = 0; k < curves.size(); ++k) {
+      TaskRecord r;
+      r.id = StrCat(method, k);
+      r.trial_id = StrCat("s0", k, "_A_1");
+      r.subject = StrCat("s0", k);
+      r.detector = "det";
+      r.method = method;
+      r.status = "ok";
+      r.gc_curve_thresholds_px = {0, 10, 20};
+      r.gc_curve = curves[k];
+      records.push_back(r);
+    }
+  }
+  return records;
+}
+
+TEST(GcCurveFigure, BelowThreeSubjectsDrawsTrialCurvesAndNoBand) {
+  const std::vector<GcCurveSummary> curves = GcCurvesAcrossSubjects(GcRecords());
+  const Figure fig = GcCurveFigure(curves, "det", {"a", "b"}, "0.5");
+  ASSERT_EQ(fig.panels.size(), 1u);
+  const Panel& p = fig.panels[0];
+  // a: two thin per-trial curves (not in the legend) and its mean, no band;
+  // b (3 subjects): its mean with the band.
+  ASSERT_EQ(p.series.size(), 4u);
+  for (int i : {0, 1}) {
+    EXPECT_EQ(p.series[i].label, "");
+    EXPECT_EQ(p.series[i].line_width_px, 1);
+    EXPECT_TRUE(p.series[i].band_lower.empty());
+  }
+  EXPECT_EQ(p.series[0].y, (std::vector<double>{0, 0.2, 0.4}));
+  EXPECT_EQ(p.series[2].label, "a (mean; thin: trials)");
+  EXPECT_TRUE(p.series[2].band_lower.empty());
+  EXPECT_EQ(p.series[3].label, "b (mean, 95% CI)");
+  EXPECT_EQ(p.series[3].band_lower.size(), 3u);
+  EXPECT_THAT(
+      p.note,
+      HasSubstr("Band: 95% CI of the mean across subjects (t). a: n < 3 subjects: curves per "
+                "trial, no CI"));
+  EXPECT_THAT(p.note, HasSubstr("a: 2 subject(s), 2 trial(s); b: 3 subject(s), 3 trial(s)"));
+  // Drawn: the note's lines and the legend are in the SVG; between a's
+  // curves, where its t band (t = 12.7 for 1 degree of freedom) would be, the
+  // plot is white.
+  testing::TempDir dir;
+  WriteFigure(fig, dir.File("gc"));
+  const std::string svg = testing::ReadFile(dir.File("gc.svg"));
+  EXPECT_THAT(svg, HasSubstr(">a (mean; thin: trials)</text>"));
+  const PanelLayout L = LayoutFigure(fig).at(0);
+  EXPECT_GE(L.note_lines.size(), 2u);  // wrapped to the axes width
+  EXPECT_THAT(SvgText(svg), HasSubstr(p.note));
+  int w = 0, h = 0;
+  const std::vector<unsigned char> rgb = ReadPngRgb(dir.File("gc.png"), &w, &h);
+  const unsigned char* between =
+      &rgb[(static_cast<size_t>(std::lround(L.PixelY(0.43))) * w + std::lround(L.PixelX(12.5))) *
+           3];
+  EXPECT_EQ(between[0], 255);
+  EXPECT_EQ(between[1], 255);
+  EXPECT_EQ(between[2], 255);
+  // A detector without curves: a panel without series (the report says so).
+  EXPECT_TRUE(GcCurveFigure(curves, "other", {"a", "b"}, "0.5").panels.at(0).series.empty());
+}
+
+// A camera at the origin looking along +z: (0, 0, 2) projects to the centre.
+Camera TestCamera() {
+  return Camera("c1", 640, 480, LensModel(), {500, 500, 319.5, 239.5}, RigidTransform());
+}
+
+TEST(OverlayCrop, HandWindowIsTheKeypointBoxWithAMarginInsideTheImage) {
+  // Box 401 x 301 px: the crop is a square of 1.5 x 401 = 602 px around it.
+  OverlayWindow w = HandWindow({{1000, 700}, {1401, 1001}, {1200, 850}}, 2048, 1536, 4);
+  EXPECT_TRUE(w.cropped);
+  EXPECT_EQ(w.width, 602);
+  EXPECT_EQ(w.height, 602);
+  EXPECT_EQ(w.x, 900);  // centre 1200.5 = 900 + (602 - 1) / 2
+  EXPECT_EQ(w.y, 550);
+  EXPECT_EQ(w.out_width, 602);  // full resolution
+  EXPECT_EQ(w.out_height, 602);
+  // A small box gets the minimum size, shifted inside the image at an edge;
+  // points off the image and non-finite ones do not count.
+  w = HandWindow({{10, 20}, {30, 25}, {5000, 20}, {NAN, 3}}, 2048, 1536, 4);
+  EXPECT_EQ(w.width, kOverlayMinCropPx);
+  EXPECT_EQ(w.height, kOverlayMinCropPx);
+  EXPECT_EQ(w.x, 0);
+  EXPECT_EQ(w.y, 0);
+  // Larger than the maximum view: scaled down to it; larger than the image: cut to it.
+  w = HandWindow({{0, 0}, {1999, 1499}}, 2048, 1536, 4);
+  EXPECT_EQ(w.width, 2048);
+  EXPECT_EQ(w.height, 1536);
+  EXPECT_EQ(w.out_width, kOverlayMaxViewPx);
+  EXPECT_EQ(w.out_height, 600);
+  // No point in the image: the whole frame at 1/scale_down.
+  w = HandWindow({{-20, 5}, {NAN, NAN}}, 2048, 1536, 4);
+  EXPECT_FALSE(w.cropped);
+  EXPECT_EQ(w.x, 0);
+  EXPECT_EQ(w.width, 2048);
+  EXPECT_EQ(w.out_width, 512);
+  EXPECT_EQ(w.out_height, 384);
+}
+
+TEST(OverlayCrop, ViewIsTheCropAtFullResolutionWithTheKeypointsOnIt) {
+  const Camera cam = TestCamera();
+  const KeypointSet kps = KeypointSet::FromNames("k", {"a", "b"}, {{"a", "b"}});
+  Reconstruction rec;
+  rec.keypoints_in_world = Points3D(1, 2);
+  rec.keypoints_in_world.at(0, 0) = Eigen::Vector3d(0, 0, 2);       // -> (319.5, 239.5)
+  rec.keypoints_in_world.at(0, 1) = Eigen::Vector3d(0.1, 0.05, 2);  // -> (344.5, 252)
+  Observations2D obs(1, 1, kps, 30);
+  obs.at(0, 0, 0) = Detection2D{330, 245, 0.9};
+  obs.at(0, 0, 1) = Detection2D{500, 400, 0.2};  // not confident: not drawn, not in the crop
+  const std::vector<Eigen::Vector2d> points = HandPoints(cam, kps, rec, obs, 0, 0, 0.5);
+  ASSERT_EQ(points.size(), 3u);  // a projected, a detected, b projected
+  EXPECT_NEAR(points[1].x(), 330, 1e-9);
+  EXPECT_NEAR(points[2].x(), 344.5, 1e-9);
+  const OverlayWindow w = HandWindow(points, 640, 480, 4);
+  ASSERT_TRUE(w.cropped);
+  EXPECT_EQ(w.width, kOverlayMinCropPx);
+  EXPECT_EQ(w.x, 173);  // round((319.5 + 344.5 - 319) / 2)
+  EXPECT_EQ(w.y, 86);
+  // A frame whose colour encodes the pixel position.
+  cv::Mat frame(480, 640, CV_8UC3);
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) frame.at<cv::Vec3b>(v, u) = cv::Vec3b(u % 256, v % 256, 7);
+  const cv::Mat view = OverlayView(frame, w, cam, kps, rec, obs, 0, 0, 0.5, {"c1", "frame 0"});
+  ASSERT_EQ(view.cols, w.width);
+  ASSERT_EQ(view.rows, w.height);
+  // Away from the marks: the frame's own pixel, unscaled.
+  EXPECT_EQ(view.at<cv::Vec3b>(300, 310), cv::Vec3b((173 + 310) % 256, (86 + 300) % 256, 7));
+  // Keypoint a's dot at its projection minus the crop's corner.
+  const cv::Vec3b dot = view.at<cv::Vec3b>(cvRound(239.5 - 86), cvRound(319.5 - 173));
+  EXPECT_NEAR(dot[0], 255, 40);
+  EXPECT_NEAR(dot[1], 90, 40);
+  EXPECT_NEAR(dot[2], 20, 40);
+  // The whole-frame fallback: the frame at 1/4, and a clear error for a frame of another size.
+  const cv::Mat whole =
+      OverlayView(frame, WholeFrameWindow(640, 480, 4), cam, kps, rec, obs, 0, 0, 0.5, {"c1"});
+  EXPECT_EQ(whole.cols, 160);
+  EXPECT_EQ(whole.rows, 120);
+  try {
+    OverlayView(cv::Mat(100, 100, CV_8UC3), w, cam, kps, rec, obs, 0, 0, 0.5, {"c1"});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(
+        e.what(),
+        HasSubstr("camera 'c1': the frame is 100x100 px; expected the camera's 640x480 px"));
+  }
 }
 
 }  // namespace

@@ -116,9 +116,12 @@ std::string RunFixture(const testing::TempDir& dir, const std::vector<cv::Size>&
   return dir.File("out/results.h5");
 }
 
-ReportSummary Report(const std::string& results, const std::string& out_dir) {
+// Whole-frame views (no crop) unless `crop`: the tests below check where the
+// background shows in a view of the whole frame.
+ReportSummary Report(const std::string& results, const std::string& out_dir, bool crop = false) {
   ReportOptions o;
   o.out_dir = out_dir;
+  o.overlay_crop = crop;
   o.overlay_method = "dlt";
   o.overlay_frames = {0, 2};
   o.overlay_scale_down = kScaleDown;
@@ -197,6 +200,45 @@ TEST(ReportVideo, OverlaysAreDrawnOnFrameTOfEachCamerasVideo) {
       EXPECT_TRUE(Near(got, FrameColour(c, t), 16))
           << "frame " << t << " camera " << c << ": " << Str(got);
     }
+  }
+}
+
+TEST(ReportVideo, OverlayViewsAreCroppedToTheHandAtFullResolution) {
+  testing::TempDir dir;
+  const std::string results = RunFixture(dir, {{640, 480}, {640, 480}, {640, 480}});
+  const ReportSummary s = Report(results, dir.File("report"), true);
+  EXPECT_THAT(AllNotes(s), HasSubstr("each view cropped to the hand keypoints at full resolution"));
+  const ResultFile f = ResultFile::Open(results);
+  const Trial trial = f.ReadTrial("trial1");
+  const Reconstruction rec = f.ReadReconstruction("trial1", "csv", "dlt");
+  const Observations2D obs = f.ReadObservations("trial1", "csv");
+  const cv::Mat mosaic =
+      cv::imread(dir.File("report") + kOverlayDir + "/frame_000002.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(mosaic.empty());
+  std::vector<OverlayWindow> windows;
+  int cell_w = 0, cell_h = 0;
+  for (int c = 0; c < 3; ++c) {
+    windows.push_back(HandWindow(HandPoints(trial.rig[c], trial.keypoints, rec, obs, 2, c, 0.5),
+                                 640, 480, kScaleDown));
+    ASSERT_TRUE(windows[c].cropped) << c;
+    EXPECT_EQ(windows[c].out_width, windows[c].width);  // full resolution
+    cell_w = std::max(cell_w, windows[c].out_width),
+    cell_h = std::max(cell_h, windows[c].out_height);
+  }
+  ASSERT_EQ(mosaic.cols, 3 * cell_w);
+  ASSERT_EQ(mosaic.rows, cell_h);
+  for (int c = 0; c < 3; ++c) {
+    SCOPED_TRACE("camera " + std::to_string(c));
+    const OverlayWindow& w = windows[c];
+    auto at = [&](int x, int y) { return mosaic.at<cv::Vec3b>(y, c * cell_w + x); };
+    // The video frame shows in the view's bottom corners (outside the
+    // keypoints' box by the margin), unscaled.
+    EXPECT_TRUE(Near(at(6, w.out_height - 6), FrameColour(c, 2))) << Str(at(6, w.out_height - 6));
+    EXPECT_TRUE(Near(at(w.out_width - 6, w.out_height - 6), FrameColour(c, 2)));
+    // The first keypoint's dot where it projects, in crop coordinates.
+    const Eigen::Vector2d q = trial.rig[c].Project(rec.keypoints_in_world.at(2, 0));
+    const cv::Vec3b dot = at(cvRound(q.x() - w.x), cvRound(q.y() - w.y));
+    EXPECT_TRUE(Near(dot, cv::Vec3b(255, 90, 20), 40)) << Str(dot);
   }
 }
 

@@ -136,6 +136,93 @@ TEST(Plot, GapsBreakLinesAndMultiplePanelsLayOutInAGrid) {
   EXPECT_LT(seg[0], 100);
 }
 
+TEST(Plot, WrapTextBreaksAtSpacesAndInsideTooLongWords) {
+  const double w = TextWidthPx("aaa bbb", kNoteFontPx);
+  EXPECT_GT(w, TextWidthPx("aaa", kNoteFontPx));
+  EXPECT_EQ(WrapText("aaa bbb ccc", kNoteFontPx, w + 0.5),
+            (std::vector<std::string>{"aaa bbb", "ccc"}));
+  EXPECT_EQ(WrapText("aaa  bbb\nccc", kNoteFontPx, 1000),
+            (std::vector<std::string>{"aaa bbb", "ccc"}));
+  // A word wider than the line is broken between characters (UTF-8 kept whole).
+  const std::vector<std::string> pieces =
+      WrapText("ΔΔΔΔΔΔΔΔΔΔΔΔ", kNoteFontPx, TextWidthPx("ΔΔΔ", kNoteFontPx) + 0.5);
+  EXPECT_EQ(pieces, (std::vector<std::string>{"ΔΔΔ", "ΔΔΔ", "ΔΔΔ", "ΔΔΔ"}));
+}
+
+TEST(Plot, LongNotesWrapToTheAxesWidthAndMakeTheImageTaller) {
+  Figure f = LineFigure();
+  EXPECT_EQ(FigureHeightPx(f), 420);  // a short note: one line, the image as asked
+  std::string note;
+  for (int i = 0; i < 40; ++i)
+    note += "method_" + std::to_string(i) + ": 2 subject(s), 4 trial(s); ";
+  note += "/a/very/long/path/without/any/space/" + std::string(150, 'x');
+  f.panels[0].note = note;
+  const PanelLayout L = LayoutFigure(f).at(0);
+  const size_t n = L.note_lines.size();
+  ASSERT_GE(n, 5u);
+  std::string joined, original;
+  for (const std::string& line : L.note_lines) {
+    EXPECT_LE(TextWidthPx(line, kNoteFontPx), L.right_px - L.left_px) << line;
+    for (char ch : line) joined += ch == ' ' ? "" : std::string(1, ch);
+  }
+  for (char ch : note) original += ch == ' ' ? "" : std::string(1, ch);
+  EXPECT_EQ(joined, original);  // every character is drawn, in order
+  // The plot keeps its size; the image grows by one line height per extra line.
+  EXPECT_EQ(L.bottom_px, LayoutFigure(LineFigure()).at(0).bottom_px);
+  const int height = FigureHeightPx(f);
+  EXPECT_EQ(height, 420 + static_cast<int>(std::ceil((n - 1) * kNoteLinePx)));
+  testing::TempDir dir;
+  WriteFigure(f, dir.File("long"));
+  int w = 0, h = 0;
+  const std::vector<unsigned char> rgb = ReadPngRgb(dir.File("long.png"), &w, &h);
+  EXPECT_EQ(w, 640);
+  ASSERT_EQ(h, height);
+  // Text in every line's band, none right of the axes box (an unwrapped note
+  // runs into the right edge) and none below the last line.
+  auto ink = [&](double x0, double x1, double y0, double y1) {
+    int count = 0;
+    for (int y = std::max(0, static_cast<int>(y0)); y < std::min(h, static_cast<int>(y1)); ++y)
+      for (int x = std::max(0, static_cast<int>(x0)); x < std::min(w, static_cast<int>(x1)); ++x)
+        count += Pixel(rgb, w, x, y)[0] < 200;
+    return count;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const double base = L.bottom_px + 54 + i * kNoteLinePx;
+    EXPECT_GT(ink(L.left_px, L.right_px, base - kNoteFontPx, base + 3), 20) << "line " << i;
+  }
+  EXPECT_EQ(ink(L.right_px + 3, w, L.bottom_px + 40, h), 0);
+  EXPECT_EQ(ink(0, w, L.bottom_px + 54 + (n - 1) * kNoteLinePx + 4, h), 0);
+  const std::string svg = testing::ReadFile(dir.File("long.svg"));
+  EXPECT_THAT(svg, HasSubstr("height=\"" + std::to_string(height)));
+  for (const std::string& line : L.note_lines) EXPECT_THAT(svg, HasSubstr(">" + line + "</text>"));
+}
+
+TEST(Plot, ALongNoteMovesTheNextRowOfPanelsDown) {
+  Figure f;
+  f.columns = 2;
+  for (int k = 0; k < 4; ++k) {
+    Panel p;
+    p.title = "p" + std::to_string(k);
+    Series s;
+    s.x = {0, 1};
+    s.y = {0, 1};
+    p.series.push_back(s);
+    p.note = "short";
+    f.panels.push_back(p);
+  }
+  const std::vector<PanelLayout> before = LayoutFigure(f);
+  f.panels[1].note =
+      std::string(30, ' ') + "word " + std::string(60, 'w') + " and more words to wrap";
+  const std::vector<PanelLayout> after = LayoutFigure(f);
+  const size_t n = after[1].note_lines.size();
+  ASSERT_GE(n, 2u);
+  const double extra = (n - 1) * kNoteLinePx;
+  EXPECT_EQ(after[0].top_px, before[0].top_px);
+  EXPECT_EQ(after[2].top_px, before[2].top_px + extra);
+  EXPECT_EQ(after[3].bottom_px, before[3].bottom_px + extra);
+  EXPECT_EQ(FigureHeightPx(f), f.height_px + static_cast<int>(std::ceil(extra)));
+}
+
 TEST(Plot, BadFiguresAndPathsGiveClearErrors) {
   Figure f = LineFigure();
   f.panels[0].series[0].y.pop_back();
