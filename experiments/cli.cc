@@ -30,7 +30,9 @@ void AddVersionCommand(CLI::App& app, Action* action) {
 
 void AddListCommand(CLI::App& app, Action* action) {
   CLI::App* cmd = app.add_subcommand(
-      "list", "List every registered detector and method with its options and defaults");
+      "list",
+      "List every registered detector and method with its options and defaults, and the "
+      "built-in keypoint sets");
   cmd->callback([action] {
     *action = [] { PrintPluginList(MakeBuiltinPlugins(), std::cout); };
   });
@@ -57,7 +59,12 @@ void AddRigCommands(CLI::App& app, Action* action) {
   show->add_option("FILE", *show_file, "rig file (.cameramodel, directory of them, .toml, .yml)")
       ->required();
   show->add_option("--format", *show_format, "rig format: " + formats)->capture_default_str();
-  show->callback([=] { *action = [=] { RigShow(*show_file, *show_format, std::cout); }; });
+  const std::string units_help = "unit of the file's translations: " + Join(RigUnitNames(), ", ") +
+                                 " (auto = the file's own units key, else metres)";
+  auto show_units = std::make_shared<std::string>("auto");
+  show->add_option("--units", *show_units, units_help)->capture_default_str();
+  show->callback(
+      [=] { *action = [=] { RigShow(*show_file, *show_format, std::cout, *show_units); }; });
 
   auto in = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
@@ -68,8 +75,12 @@ void AddRigCommands(CLI::App& app, Action* action) {
   convert->add_option("OUT", *out, "output rig file (format from its extension)")->required();
   convert->add_option("--from", *in_format, "input format: " + formats)->capture_default_str();
   convert->add_option("--to", *out_format, "output format: " + formats)->capture_default_str();
-  convert->callback(
-      [=] { *action = [=] { RigConvert(*in, *in_format, *out, *out_format, std::cout); }; });
+  auto convert_units = std::make_shared<std::string>("auto");
+  convert->add_option("--units", *convert_units, units_help + "; OUT is in metres")
+      ->capture_default_str();
+  convert->callback([=] {
+    *action = [=] { RigConvert(*in, *in_format, *out, *out_format, std::cout, *convert_units); };
+  });
 }
 
 void AddModelCommands(CLI::App& app, Action* action) {
@@ -180,6 +191,7 @@ void AddReportCommand(CLI::App& app, Action* action) {
   auto no_overlays = std::make_shared<bool>(false);
   auto no_video = std::make_shared<bool>(false);
   auto no_render = std::make_shared<bool>(false);
+  auto no_crop = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "report", "Table II (Markdown, LaTeX, CSV), figures (PNG, SVG) and overlays from a results file");
   cmd->add_option("RESULTS", *results, "combined results file (OUT/results.h5 of handbench run)")->required();
@@ -195,7 +207,10 @@ void AddReportCommand(CLI::App& app, Action* action) {
   cmd->add_option("--overlay-detector", o->overlay_detector, "detector of the overlays (default: the first)");
   cmd->add_option("--overlay-method", o->overlay_method, "method of the overlays (default: the first compared one)");
   cmd->add_option("--overlay-frames", o->overlay_frames, "frames written as PNG (default: first, middle, last)");
-  cmd->add_option("--overlay-scale-down", o->overlay_scale_down, "overlay image = camera image / N")
+  cmd->add_flag("--no-overlay-crop", *no_crop,
+                "overlay views: whole frames, not crops around the hand");
+  cmd->add_option("--overlay-scale-down", o->overlay_scale_down,
+                  "whole-frame overlay view = camera image / N")
       ->capture_default_str();
   cmd->add_flag("--no-video", *no_video, "skip the overlay video");
   cmd->add_option("--video-every", o->video_every_nth_frame, "overlay video: every N-th frame")
@@ -208,6 +223,7 @@ void AddReportCommand(CLI::App& app, Action* action) {
       options.overlays = !*no_overlays;
       options.overlay_video = !*no_video;
       options.render = !*no_render;
+      options.overlay_crop = !*no_crop;
       if (*tables_only) {
         WriteReportTables(*results, options, std::cerr);
       } else {
