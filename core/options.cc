@@ -73,10 +73,13 @@ double ParseDouble(const ConfigNode& node, const std::string& key) {
   // YAML 1.2 spellings of the special values.
   if (t == ".nan" || t == ".NaN" || t == ".NAN" || t == "nan" || t == "NaN")
     HB_THROW(node.Where(), ": key '", key, "': value '", s, "' is not allowed (NaN)");
+  // Decimal only: strtod would also read hexadecimal ("0x10" = 16) and
+  // "inf"/"infinity".
+  const bool decimal = t.find_first_not_of("0123456789+-.eE") == std::string::npos;
   char* end = nullptr;
   errno = 0;
   const double x = std::strtod(t.c_str(), &end);
-  if (t.empty() || end != t.c_str() + t.size() || errno == ERANGE)
+  if (t.empty() || !decimal || end != t.c_str() + t.size() || errno == ERANGE)
     HB_THROW(node.Where(), ": key '", key, "': value '", s,
              "' is not a number (expected double)");
   if (!std::isfinite(x))

@@ -35,6 +35,14 @@ class Detector {
   // [T][C][J] detections for the input's rig and keypoint set. Throws
   // hb::Error on bad input (naming the file and what is wrong).
   virtual Observations2D Detect(const DetectorInput& input) const = 0;
+  // Detect, plus plain sentences on what the detector did with its input
+  // (points it dropped and why, the frame ids each camera's files held),
+  // which the runner records in the task's notes. Default: Detect, no notes.
+  virtual Observations2D DetectWithNotes(const DetectorInput& input,
+                                         std::vector<std::string>* notes) const {
+    (void)notes;
+    return Detect(input);
+  }
 };
 
 // What a method gets: never ground truth.

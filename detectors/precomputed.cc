@@ -633,6 +633,13 @@ Observations2D PrecomputedDetector::Detect(const DetectorInput& input) const {
   return DetectWithDetails(input).observations;
 }
 
+Observations2D PrecomputedDetector::DetectWithNotes(const DetectorInput& input,
+                                                    std::vector<std::string>* notes) const {
+  PrecomputedDetections d = DetectWithDetails(input);
+  if (notes) *notes = std::move(d.notes);
+  return std::move(d.observations);
+}
+
 PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput& input) const {
   if (!input.rig || input.rig->empty()) HB_THROW("precomputed: the trial has no rig");
   if (!input.keypoints) HB_THROW("precomputed: the trial has no keypoint set");

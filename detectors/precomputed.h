@@ -103,6 +103,9 @@ class PrecomputedDetector : public Detector {
   // ids past the trial's frames.
   Observations2D Detect(const DetectorInput& input) const override;
   PrecomputedDetections DetectWithDetails(const DetectorInput& input) const;
+  // DetectWithDetails' observations and notes.
+  Observations2D DetectWithNotes(const DetectorInput& input,
+                                 std::vector<std::string>* notes) const override;
 
  private:
   PrecomputedOptions options_;

@@ -110,6 +110,7 @@ class DataCache {
   struct Entry {
     Trial trial;            // rig, keypoints, ground truth + this detector's detections
     std::string detector;   // detector label
+    std::vector<std::string> detector_notes;  // Detector::DetectWithNotes
   };
 
   std::shared_ptr<const Entry> Get(const std::string& key,
@@ -261,7 +262,7 @@ std::string DetectionsId(const ExperimentSpec& point, const TaskSpec& task) {
 }
 
 Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, const Trial& trial,
-                             const Plugins& plugins) {
+                             const Plugins& plugins, std::vector<std::string>* notes) {
   auto detector = plugins.detectors.Create(task.detector->plugin, task.detector->options);
   DetectorInput in;
   in.rig = &trial.rig;
@@ -271,7 +272,9 @@ Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, 
   in.fps_hz = point.data.fps_hz;
   if (point.data.source == "recordings") in.source_path = RecordingTrialDir(point, task.trial_id);
   in.seed = DeriveSeed(DeriveSeed(point.seed, task.trial_id), DetectionsId(point, task));
-  Observations2D obs = detector->Detect(in);
+  std::vector<std::string> detector_notes;
+  Observations2D obs = detector->DetectWithNotes(in, &detector_notes);
+  if (notes) *notes = std::move(detector_notes);
   obs.Validate(StrCat("detector '", task.detector->name, "'"));
   return obs;
 }
@@ -374,7 +377,14 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
             const ResultFile f = ResultFile::Open(path);
             if (f.ReadMeta().config_yaml == DetectionsConfig(t)) {
               entry->trial = f.ReadTrial(t.trial_id);
-              if (entry->trial.observations.count(record.detector)) return std::shared_ptr<const DataCache::Entry>(entry);
+              // One detector per data file; its label is the one of the task
+              // that made it (tasks of other sweep points share the file when
+              // only a method option is swept).
+              if (entry->trial.observations.size() == 1) {
+                entry->detector = entry->trial.observations.begin()->first;
+                entry->detector_notes = f.ReadDetectionNotes(t.trial_id, entry->detector);
+                return std::shared_ptr<const DataCache::Entry>(entry);
+              }
             }
           } catch (const Error&) {
             // Unreadable: regenerate below.
@@ -382,18 +392,20 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
         }
         entry->trial = trials(point, t);
         entry->trial.observations.clear();
-        Observations2D obs = DetectOnTrial(point, t, entry->trial, plugins);
+        Observations2D obs = DetectOnTrial(point, t, entry->trial, plugins, &entry->detector_notes);
         entry->trial.observations.emplace(record.detector, std::move(obs));
         AtomicWrite(path, [&](ResultFile& f) {
           f.WriteMeta({DetectionsConfig(t),
                        point.seed, CodeVersion(), DependencyVersions(), "data"});
           f.WriteRig(entry->trial.rig);
           f.WriteTrial(entry->trial);
+          f.WriteDetectionNotes(t.trial_id, record.detector, entry->detector_notes);
         });
         return std::shared_ptr<const DataCache::Entry>(entry);
       });
       const Trial& trial = data->trial;
-      const Observations2D& obs = trial.observations.at(record.detector);
+      const Observations2D& obs = trial.observations.at(data->detector);
+      for (const std::string& n : data->detector_notes) record.notes.push_back("detector: " + n);
       auto method = plugins.methods.Create(t.method->plugin, t.method->options);
       MethodInput in;
       in.observations = &obs;
@@ -526,6 +538,7 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
     out.WriteEffectiveConfig(EffectiveExperimentYaml(spec));
     bool rig_written = false;
     std::set<std::string> data_written;
+    std::set<std::string> labels_written;  // "<trial>/<detector label>" with detections in `out`
     for (const TaskSpec& t : expanded.tasks) {
       std::string detail;
       const TaskState state = ProbeTaskFile(TaskPath(out_dir, t.id), t, &detail);
@@ -550,6 +563,17 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
         }
         out.WriteTrial(trial);
         data_written.insert(data_id);
+        for (const auto& [label, obs] : trial.observations)
+          labels_written.insert(t.trial_id + "/" + label);
+      }
+      // Sweep points that share detections (a swept method option) each have
+      // them under their own label, next to their reconstructions.
+      const std::string label = DetectorLabel(t, has_sweep);
+      if (fs::exists(dpath) && labels_written.insert(t.trial_id + "/" + label).second) {
+        const ResultFile df = ResultFile::Open(dpath);
+        const std::vector<std::string> dets = df.Detectors(t.trial_id);
+        if (dets.size() == 1)
+          out.WriteObservations(t.trial_id, label, df.ReadObservations(t.trial_id, dets[0]));
       }
       out.WriteTaskRecord(record);
       if (record.status == "ok") {

@@ -63,8 +63,9 @@ std::string DetectionsConfig(const TaskSpec& task);
 // Runs the task's detector on `trial` (which must carry the rig, keypoints and,
 // for synthetic data, ground truth), seeded by (seed, trial, detections id),
 // and validates the output. Throws hb::Error naming the detector.
+// `notes` (nullable) receives the detector's notes (Detector::DetectWithNotes).
 Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, const Trial& trial,
-                             const Plugins& plugins);
+                             const Plugins& plugins, std::vector<std::string>* notes = nullptr);
 // Detector label in results: its name, plus "@p<k>" under a sweep.
 std::string DetectorLabel(const TaskSpec& task, bool has_sweep);
 

@@ -651,6 +651,21 @@ void ResultFile::WriteObservations(const std::string& trial_id, const std::strin
   WriteStrings(g.get(), "keypoint_names", obs.keypoints().names(), path_);
 }
 
+void ResultFile::WriteDetectionNotes(const std::string& trial_id, const std::string& detector,
+                                     const std::vector<std::string>& notes) {
+  const std::string p = TrialPath(trial_id) + "/detections/" + detector;
+  Handle g = OpenGroup(file_, p, path_);
+  WriteStrings(g.get(), "notes", notes, path_);
+}
+
+std::vector<std::string> ResultFile::ReadDetectionNotes(const std::string& trial_id,
+                                                        const std::string& detector) const {
+  const std::string p = TrialPath(trial_id) + "/detections/" + detector;
+  Handle g = OpenGroup(file_, p, path_);
+  if (H5Aexists(g.get(), "notes") <= 0 && H5Aexists(g.get(), "notes_count") <= 0) return {};
+  return ReadStrings(g.get(), "notes", path_);
+}
+
 Observations2D ResultFile::ReadObservations(const std::string& trial_id,
                                             const std::string& detector) const {
   const std::string tp = TrialPath(trial_id);

@@ -116,6 +116,13 @@ class ResultFile {
   void WriteObservations(const std::string& trial_id, const std::string& detector,
                          const Observations2D& observations);
   Observations2D ReadObservations(const std::string& trial_id, const std::string& detector) const;
+  // The detector's notes on one trial (Detector::DetectWithNotes), attribute
+  // `notes` of the detections group, written after WriteObservations; an
+  // absent attribute reads as no notes.
+  void WriteDetectionNotes(const std::string& trial_id, const std::string& detector,
+                           const std::vector<std::string>& notes);
+  std::vector<std::string> ReadDetectionNotes(const std::string& trial_id,
+                                              const std::string& detector) const;
   std::vector<std::string> Detectors(const std::string& trial_id) const;
 
   void WriteReconstruction(const std::string& trial_id, const std::string& detector,

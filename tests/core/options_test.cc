@@ -91,6 +91,11 @@ TEST(OptionFields, WrongTypeNamesKeyLineValueAndType) {
   EXPECT_THROW(DemoOptions::Fields().Apply(Map({{"seed", "-1"}}), &o), Error);
   EXPECT_THROW(DemoOptions::Fields().Apply(Map({{"sigma_m", ".nan"}}), &o), Error);
   EXPECT_THROW(DemoOptions::Fields().Apply(Map({{"sigma_m", "1e999"}}), &o), Error);
+  // Decimal numbers only: strtod alone would read these as 16 and infinity.
+  for (const char* text : {"0x10", "inf", "infinity", ".inf"})
+    EXPECT_THROW(DemoOptions::Fields().Apply(Map({{"sigma_m", text}}), &o), Error) << text;
+  DemoOptions::Fields().Apply(Map({{"sigma_m", "-1.5e-3"}}), &o);
+  EXPECT_EQ(o.sigma_m, -1.5e-3);
 }
 
 TEST(OptionFields, CheckNamesStructFieldValueAndRule) {

@@ -216,6 +216,10 @@ TEST(Recordings, HandbenchRunOnTheFixtureWritesGcMetrics) {
     EXPECT_NEAR((rec.keypoints_in_world.at(0, 0) - Eigen::Vector3d(0, 0, 1.6)).norm(), 0, 1e-6);
     // The missing detection (c2, frame 1, lwrist) leaves two views: still valid.
     EXPECT_EQ(rec.status(1, 2), PointStatus::kValid);
+    // The precomputed detector's report (frame ids per camera) is in the notes.
+    bool reported = false;
+    for (const std::string& n : r.notes) reported = reported || n.rfind("detector: ", 0) == 0;
+    EXPECT_TRUE(reported) << ::testing::PrintToString(r.notes);
   }
 }
 

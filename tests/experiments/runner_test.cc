@@ -165,6 +165,35 @@ TEST(Runner, NonConvergenceIsAStatus) {
   EXPECT_THAT(failed.error, AllOf(HasSubstr("did not converge"), HasSubstr("require_convergence")));
 }
 
+// Sweeping only a method option: every sweep point shares the trial's
+// detections (one data file), each point's tasks run (formerly every point
+// after the first failed with "internal error: map::at"), and the merged
+// file has the detections under every point's detector label.
+TEST(Runner, SweepOfAMethodOptionSharesTheDetections) {
+  testing::TempDir dir;
+  const ExperimentSpec spec = Spec(
+      "name: runner_method_sweep\n"
+      "seed: 5\n"
+      "data: {subjects: 1, tasks: [A], duration_s: 1, rig: ring, num_cameras: 4}\n"
+      "detectors:\n"
+      "  - {name: good, plugin: synthetic_error, preset: rtm_hand5}\n"
+      "methods:\n"
+      "  - {name: robust, plugin: robust_triangulation, num_threads: 1}\n"
+      "sweep: {methods.0.sigma_m: [0.01, 0.02, 0.04]}\n");
+  const RunSummary s = RunSpec(spec, dir.File("out"), 2);
+  EXPECT_EQ(s.total, 3);
+  EXPECT_EQ(s.failed, 0);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.File("out/data")), fs::directory_iterator()),
+            1);
+  const ResultFile f = ResultFile::Open(s.combined_path);
+  for (const std::string& id : f.TaskIds()) {
+    const TaskRecord r = f.ReadTaskRecord(id);
+    EXPECT_EQ(r.status, "ok") << r.error;
+    EXPECT_EQ(f.ReadObservations(r.trial_id, r.detector).num_frames(), 30) << r.detector;
+  }
+  EXPECT_EQ(f.Detectors("s01_A_1"), (std::vector<std::string>{"good@p0", "good@p1", "good@p2"}));
+}
+
 TEST(Runner, SameSeedSameNumbersForAnyNumberOfJobs) {
   testing::TempDir dir;
   const ExperimentSpec spec = Spec();
@@ -304,7 +333,7 @@ TEST(Runner, KilledRunResumesWithoutRedoingFinishedTasks) {
   EXPECT_EQ(NumericContent(out + "/results.h5"), NumericContent(dir.File("clean/results.h5")));
   // status and merge work on the directory alone.
   ASSERT_EQ(testing::RunCommand(exe + " status " + out, &log), 0) << log;
-  EXPECT_THAT(log, HasSubstr("16 tasks: 16 done, 0 failed, 0 missing"));
+  EXPECT_THAT(log, HasSubstr("16 tasks: 16 done (0 not converged), 0 failed, 0 missing"));
 }
 
 }  // namespace

@@ -415,6 +415,55 @@ TEST(EndToEndMethod, MlpTrajectoryThroughThePlugin) {
     for (int j = 0; j < 28; ++j) EXPECT_EQ(again.keypoints_in_world.at(t, j), r.keypoints_in_world.at(t, j));
 }
 
+// Hand-only keypoints: both trajectories keep the coordinates and scale
+// groups the two-stage gauge marks unobserved exactly at neutral / 1 in every
+// frame, store their determinacy, and fit the hand.
+TEST(EndToEndMethod, HandOnlyKeypointsHoldTheArmAtNeutral) {
+  Synthetic s = MakeSynthetic(30, 0.5, false);
+  const KeypointSet& k = s.observations.keypoints();
+  for (const char* name : {"sternum", "clavicle", "shoulder", "elbow_lateral", "elbow_medial",
+                           "wrist_radial", "wrist_ulnar"})
+    for (int t = 0; t < 30; ++t)
+      for (int c = 0; c < 8; ++c) s.observations.SetMissing(t, c, k.IndexOf(name));
+  const MethodInput input = InputFor(s);
+  const KinematicModel& model = Model();
+  const Eigen::VectorXd neutral = model.NeutralCoordinates();
+  for (const std::string trajectory : {"bspline", "mlp"}) {
+    SCOPED_TRACE(trajectory);
+    EndToEndOptions options;
+    options.trajectory = trajectory;
+    options.mlp_hidden_widths = {64, 64};
+    options.mlp_iterations = 300;
+    const Reconstruction r = EndToEndMethod(options).Reconstruct(input);
+    ASSERT_EQ(r.joint_determinacy.size(), static_cast<size_t>(model.num_coordinates()));
+    int held = 0;
+    for (int c = 0; c < model.num_coordinates(); ++c) {
+      if (r.joint_determinacy[c] != Determinacy::kUnobserved) continue;
+      ++held;
+      for (int t = 0; t < 30; ++t)
+        EXPECT_EQ(r.joint_angles[static_cast<size_t>(t) * model.num_coordinates() + c], neutral[c])
+            << model.coordinates()[c].name;
+    }
+    EXPECT_EQ(held, 6);  // shoulder (3), elbow, pronation, wrist deviation
+    for (size_t g = 0; g < 3; ++g) {
+      EXPECT_EQ(r.scale_determinacy[g], Determinacy::kUnobserved);
+      EXPECT_EQ(r.scales[g], 1.0);
+    }
+    EXPECT_EQ(r.frame_converged.size(), 30u);
+    EXPECT_EQ(r.summary.solves, 1);
+    double sum = 0;
+    int n = 0;
+    for (int t = 0; t < 30; ++t)
+      for (int j = 0; j < 28; ++j)
+        if (r.status(t, j) == PointStatus::kValid && k.Name(j).find("_tip") != std::string::npos) {
+          sum += (r.keypoints_in_world.at(t, j) - s.markers.row(t * 28 + j).transpose()).norm();
+          ++n;
+        }
+    ASSERT_GT(n, 0);
+    EXPECT_LT(sum / n, 5e-3) << r.summary.message;
+  }
+}
+
 TEST(EndToEndOptions, ObjectiveForScalesTheHuberThresholdToTheInit) {
   const Synthetic s = MakeSynthetic(20, 3, true);
   const ModelFit init = PerturbedInit(s, 0.02);

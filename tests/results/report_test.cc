@@ -162,9 +162,10 @@ TEST(Table2, WritersHaveThePaperLayoutAndAreDeterministic) {
   const std::string csv = Table2Csv(table);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);  // header + 3 rows
   EXPECT_THAT(csv, HasSubstr("detector,sweep,baseline,other,n_trials,failed_baseline,failed_other,"
+                             "not_converged_baseline,not_converged_other,"
                              "pixel_mpjpe_mm_baseline_n,pixel_mpjpe_mm_baseline_mean"));
   EXPECT_THAT(csv, HasSubstr("gc_10px_p_wilcoxon,gc_10px_bootstrap_ci_lower"));
-  EXPECT_THAT(csv, HasSubstr("\ndet_a,,base,other,4,0,0,4,"));
+  EXPECT_THAT(csv, HasSubstr("\ndet_a,,base,other,4,0,0,0,0,4,"));
   // Same input -> byte-identical text.
   const Table2 again = BuildTable2(Nominal(), Options(), "results.h5");
   EXPECT_EQ(Table2Markdown(again), md);
@@ -192,6 +193,28 @@ TEST(Table2, FailedTasksAreCountedAndListedNotHidden) {
   // The average row counts the failure too.
   EXPECT_EQ(table.rows[2].pairs[0].failed_other.size(), 1u);
   EXPECT_THAT(Table2Csv(table), HasSubstr("\ndet_a,,base,other,3,0,1,"));
+}
+
+// A task whose fit did not converge is ok and in the statistics, and counted
+// in its own column (and in the average row), not hidden.
+TEST(Table2, NotConvergedTasksAreCountedAndKept) {
+  std::vector<TaskRecord> rs = Nominal();
+  for (TaskRecord& r : rs)
+    if (r.detector == "det_b" && r.method == "base" && r.trial_id == "s01_A_1") {
+      r.solves = 31;
+      r.solves_not_converged = 4;
+    }
+  testing::TempDir dir;
+  const Table2 table = BuildTable2(ThroughFile(rs, dir), Options());
+  const PairCell& pc = table.rows[1].pairs[0];
+  EXPECT_EQ(pc.not_converged_baseline, std::vector<std::string>{"s01_A_1"});
+  EXPECT_TRUE(pc.not_converged_other.empty());
+  EXPECT_EQ(pc.n_trials, 4);
+  EXPECT_EQ(pc.metrics[0].pairs.labels.size(), 4u);
+  EXPECT_EQ(table.rows[2].pairs[0].not_converged_baseline.size(), 1u);
+  EXPECT_THAT(Table2Markdown(table), HasSubstr("| 4 | 0 | 1 (base 1, other 0) |"));
+  EXPECT_THAT(Table2Latex(table), HasSubstr("not conv."));
+  EXPECT_THAT(Table2Csv(table), HasSubstr("\ndet_b,,base,other,4,0,0,1,0,"));
 }
 
 TEST(Table2, DifferentTrialSetsArePairedOnTheIntersection) {
