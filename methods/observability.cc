@@ -27,6 +27,9 @@ const OptionFields<ObservabilityOptions>& ObservabilityOptions::Fields() {
                 Rule::Positive())
            .Add("offset_sigma_m", &O::offset_sigma_m, "m",
                 "prior standard deviation of each marker-offset component", Rule::Positive())
+           .Add("smoothing_frames", &O::smoothing_frames, "frames",
+                "window of the moving average of the poses the model is linearised at (0 = none)",
+                Rule::NonNegative())
            .Add("max_frames", &O::max_frames, "", "frames whose coordinates' std is computed",
                 Rule::AtLeast(1));
   return *f;
@@ -35,6 +38,7 @@ const OptionFields<ObservabilityOptions>& ObservabilityOptions::Fields() {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using CoordinateTrajectoryRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 std::vector<int> Unobserved(const std::vector<Determinacy>& d) {
   std::vector<int> out;
@@ -249,6 +253,24 @@ Observability AnalyzeObservability(
     for (int m = 0; m < M; ++m)
       if (observed_per_frame[static_cast<size_t>(t) * M + m]) marker_seen[m] = true;
   }
+  // The poses the model is linearised at: the fitted ones averaged over
+  // +-smoothing_frames/2 valid frames, so that frame-to-frame jitter (detector
+  // noise, tremor) does not count as motion that tells a still joint from a
+  // constant offset of the markers distal to it.
+  CoordinateTrajectoryRows poses = coordinates;
+  const int half = options.smoothing_frames / 2;
+  if (half > 0) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      Eigen::VectorXd sum = Eigen::VectorXd::Zero(Q);
+      int n = 0;
+      for (size_t k = i >= static_cast<size_t>(half) ? i - half : 0; k < frames.size() && k <= i + half; ++k) {
+        if (std::abs(frames[k] - frames[i]) > half) continue;
+        sum += coordinates.row(frames[k]).transpose();
+        ++n;
+      }
+      poses.row(frames[i]) = (sum / n).transpose();
+    }
+  }
   // The parameters shared by every frame: the kept scale groups, then the
   // offsets (3 each) of the markers seen in some frame.
   std::vector<int> offset_markers;
@@ -261,8 +283,7 @@ Observability AnalyzeObservability(
   // parameters, rows of the markers seen in the frame, scaled by 1/sigma.
   KinematicsResult kin;
   auto frame_blocks = [&](int t, Eigen::MatrixXd* Jq, Eigen::MatrixXd* Jp) {
-    const Eigen::VectorXd q = coordinates.row(t).transpose();
-    model.Evaluate(q, scales, offsets, JacobianForm::kDense, &kin);
+    model.Evaluate(poses.row(t).transpose(), scales, offsets, JacobianForm::kDense, &kin);
     const size_t row0 = static_cast<size_t>(t) * M;
     *Jq = std::sqrt(w) *
           Columns(ObservedRows(kin.dmarkers_dcoordinates, observed_per_frame, row0), kq);

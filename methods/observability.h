@@ -71,6 +71,11 @@ struct ObservabilityOptions {
   double offset_sigma_m = 0.01;
   // Frames analysed for the strength (evenly spaced over the fitted ones).
   int max_frames = 60;
+  // The model is linearised at the fitted poses averaged over this many
+  // frames (15 = 0.5 s at 30 fps: keeps voluntary movement, removes the
+  // frame-to-frame jitter of detector noise and 8-12 Hz tremor, which would
+  // otherwise count as motion and make a still joint look determined).
+  int smoothing_frames = 15;
 
   void Check() const { Fields().Check(*this); }
   static const OptionFields<ObservabilityOptions>& Fields();
