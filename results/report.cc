@@ -174,6 +174,96 @@ void Table2Options::Check() const {
   statistics.bootstrap.Check();
 }
 
+namespace {
+
+// The task notes "observability: unobserved (held at neutral): a, b; weak:
+// c (std 1.2 deg), ..." (core/data.h DeterminacySummary) summarised per
+// method: how many of its tasks had each coordinate unobserved or weak, and
+// the range of the weak ones' std.
+std::vector<std::string> ObservabilityNotes(const std::vector<TaskRecord>& records) {
+  struct Weak {
+    int tasks = 0;
+    double lo = INFINITY, hi = -INFINITY;
+    std::string unit;
+  };
+  struct PerMethod {
+    int tasks = 0;
+    std::map<std::string, int> unobserved;
+    std::map<std::string, Weak> weak;
+    std::vector<std::string> order;  // first-seen order of the names
+  };
+  std::map<std::string, PerMethod> methods;
+  auto split = [](const std::string& text, const std::string& sep) {
+    std::vector<std::string> out;
+    size_t a = 0;
+    for (size_t b; (b = text.find(sep, a)) != std::string::npos; a = b + sep.size())
+      out.push_back(text.substr(a, b - a));
+    out.push_back(text.substr(a));
+    return out;
+  };
+  for (const TaskRecord& r : records) {
+    for (const std::string& n : r.notes) {
+      if (n.rfind("observability: ", 0) != 0) continue;
+      PerMethod& m = methods[r.method];
+      ++m.tasks;
+      for (const std::string& part : split(n.substr(15), "; ")) {
+        const std::string held = "unobserved (held at neutral): ", weak = "weak: ";
+        if (part.rfind(held, 0) == 0) {
+          for (const std::string& name : split(part.substr(held.size()), ", ")) {
+            if (!m.unobserved.count(name) && !m.weak.count(name)) m.order.push_back(name);
+            ++m.unobserved[name];
+          }
+        } else if (part.rfind(weak, 0) == 0) {
+          for (const std::string& entry : split(part.substr(weak.size()), "), ")) {
+            const size_t open = entry.find(" (std ");
+            const std::string name = entry.substr(0, open);
+            if (!m.unobserved.count(name) && !m.weak.count(name)) m.order.push_back(name);
+            Weak& w = m.weak[name];
+            ++w.tasks;
+            if (open == std::string::npos) continue;
+            std::istringstream value(entry.substr(open + 6));
+            double v = NAN;
+            value >> v >> w.unit;
+            if (!w.unit.empty() && w.unit.back() == ')') w.unit.pop_back();
+            if (std::isfinite(v)) {
+              w.lo = std::min(w.lo, v);
+              w.hi = std::max(w.hi, v);
+            }
+          }
+        }
+      }
+    }
+  }
+  std::vector<std::string> notes;
+  for (const auto& [method, m] : methods) {
+    std::vector<std::string> held, weak;
+    for (const std::string& name : m.order) {
+      if (m.unobserved.count(name))
+        held.push_back(StrCat(name, m.unobserved.at(name) == m.tasks
+                                        ? ""
+                                        : StrCat(" (", m.unobserved.at(name), ")")));
+      if (m.weak.count(name)) {
+        const Weak& w = m.weak.at(name);
+        std::string range = std::isfinite(w.lo)
+                                ? ", std " + FormatFixed(w.lo, 1) +
+                                      (w.hi > w.lo ? "-" + FormatFixed(w.hi, 1) : "") + " " + w.unit
+                                : "";
+        weak.push_back(StrCat(name, " (", w.tasks, range, ")"));
+      }
+    }
+    std::string text =
+        StrCat(method, ", observability over ", m.tasks, m.tasks == 1 ? " task" : " tasks");
+    if (!held.empty())
+      text +=
+          "; unobserved, held at neutral and left out of joint-angle metrics: " + Join(held, ", ");
+    if (!weak.empty()) text += "; weak (std > 5 deg; tasks, std): " + Join(weak, ", ");
+    notes.push_back(text + " (docs/methods/observability.md)");
+  }
+  return notes;
+}
+
+}  // namespace
+
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
                    const std::string& source) {
   options.Check();
@@ -419,15 +509,9 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
   AddGroupedNotes(small_n_notes, &table.notes);
   for (const std::string& f : failed_notes) table.notes.push_back(f);
   // What the methods could not determine from the keypoints (held at
-  // neutral, left out of joint-angle metrics and figures), once per
-  // distinct statement and method, with the number of tasks.
-  std::map<std::pair<std::string, std::string>, int> observability;
-  for (const TaskRecord& r : records)
-    for (const std::string& n : r.notes)
-      if (n.rfind("observability: ", 0) == 0) ++observability[{r.method, n.substr(15)}];
-  for (const auto& [key, count] : observability)
-    table.notes.push_back(
-        StrCat(key.first, " (", count, count == 1 ? " task" : " tasks", "): ", key.second));
+  // neutral, left out of joint-angle metrics and figures) and what they
+  // determined only weakly, per method over its tasks.
+  for (const std::string& n : ObservabilityNotes(records)) table.notes.push_back(n);
   return table;
 }
 

@@ -217,6 +217,31 @@ TEST(Table2, NotConvergedTasksAreCountedAndKept) {
   EXPECT_THAT(Table2Csv(table), HasSubstr("\ndet_b,,base,other,4,0,0,1,0,"));
 }
 
+// The methods' observability notes are summarised per method: coordinates
+// unobserved in every task (or how many), weak ones with the task count and
+// the range of their std.
+TEST(Table2, ObservabilityIsSummarisedPerMethod) {
+  std::vector<TaskRecord> rs = Nominal();
+  int k = 0;
+  for (TaskRecord& r : rs) {
+    if (r.method != "other") continue;
+    r.notes.push_back(
+        StrCat("observability: unobserved (held at neutral): elbow_flexion, scale humerus; ",
+               "weak: thumb_ip_flexion (std ", 10 + k, ".5 deg)",
+               k % 2 ? ", index_dip_flexion (std 30.0 deg)" : ""));
+    ++k;
+  }
+  const Table2 table = BuildTable2(rs, Options());
+  std::string note;
+  for (const std::string& n : table.notes)
+    if (n.rfind("other, observability", 0) == 0) note = n;
+  EXPECT_THAT(note, HasSubstr("other, observability over 8 tasks"));
+  EXPECT_THAT(note, HasSubstr("unobserved, held at neutral and left out of joint-angle metrics: "
+                              "elbow_flexion, scale humerus;"));
+  EXPECT_THAT(note, HasSubstr("thumb_ip_flexion (8, std 10.5-17.5 deg)"));
+  EXPECT_THAT(note, HasSubstr("index_dip_flexion (4, std 30.0 deg)"));
+}
+
 TEST(Table2, DifferentTrialSetsArePairedOnTheIntersection) {
   std::vector<TaskRecord> rs;
   for (const TaskRecord& r : Nominal()) {
