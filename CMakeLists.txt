@@ -26,7 +26,7 @@ include(HandbenchDependencies)
 include(HandbenchVersion)
 
 # ---------------------------------------------------------------------------
-# Libraries: one per top-level folder, linking only downward (DESIGN.md s.1).
+# Libraries: one per top-level folder, linking only downward (docs/architecture.md s.1).
 # Sources are globbed per folder so that adding a file needs no CMake edit.
 # ---------------------------------------------------------------------------
 function(hb_library name)
@@ -76,7 +76,7 @@ target_link_libraries(handbench PRIVATE hb_experiments)
 
 # ---------------------------------------------------------------------------
 # Tests: one executable per tests/<folder>/<name>_test.cc, ctest name
-# "<folder>/<name>_test" (STYLE.md).
+# "<folder>/<name>_test" (docs/style.md).
 # ---------------------------------------------------------------------------
 if(HB_BUILD_TESTS)
   enable_testing()

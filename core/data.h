@@ -1,6 +1,6 @@
 #pragma once
 
-// The core data model (DESIGN.md s.4): 2D observations, ground truth, trials
+// The core data model (docs/architecture.md s.4): 2D observations, ground truth, trials
 // and reconstructions. Arrays are flat, row-major, with typed accessors; SI
 // units (metres, radians, seconds); missing values are NaN (with confidence 0
 // for observations) and always come with a status that says why.
@@ -90,7 +90,7 @@ class Points3D {
   std::vector<double> data_;
 };
 
-// Ground truth of a synthetic trial. Never passed to methods (DESIGN.md s.1).
+// Ground truth of a synthetic trial. Never passed to methods (docs/architecture.md s.1).
 struct GroundTruth {
   Points3D keypoints_in_world;                 // [T][J], metres
   std::vector<std::string> joint_names;        // Q coordinate names

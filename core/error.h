@@ -1,6 +1,6 @@
 #pragma once
 
-// Error handling (STYLE.md "Errors"):
+// Error handling (docs/style.md "Errors"):
 // - a broken internal invariant is a programming error: HB_CHECK aborts with
 //   the condition, file and line;
 // - bad input, configuration or I/O throws hb::Error whose message names the

@@ -1,6 +1,6 @@
 #pragma once
 
-// Ordered, named keypoints with skeleton edges (DESIGN.md s.4). The built-in
+// Ordered, named keypoints with skeleton edges (docs/architecture.md s.4). The built-in
 // set is the paper's 28 arm+hand points: 7 arm points of the MoVi subset, then
 // the 21 hand points in COCO-WholeBody / MMPose order. Any other set (body
 // keypoints, other hand layouts) works for triangulation and metrics.

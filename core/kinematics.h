@@ -1,6 +1,6 @@
 #pragma once
 
-// The kinematic model (DESIGN.md s.5): a kinematic description built from any
+// The kinematic model (docs/architecture.md s.5): a kinematic description built from any
 // MuJoCo model (mjModel) plus a marker map, and forward kinematics
 //   (coordinates, scale per scale group, 3D offset per marker)
 //     -> marker positions in world and the world pose of every body,

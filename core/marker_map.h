@@ -1,6 +1,6 @@
 #pragma once
 
-// The marker map of a kinematic model (DESIGN.md s.5): which MJCF site stands for
+// The marker map of a kinematic model (docs/architecture.md s.5): which MJCF site stands for
 // which keypoint, and which bodies each scale group scales. Parsed from a
 // ConfigNode (experiments/ reads the YAML file), so core/ never sees yaml-cpp.
 //

@@ -1,6 +1,6 @@
 #pragma once
 
-// Options structs and the one field list that drives them (STYLE.md "Options").
+// Options structs and the one field list that drives them (docs/style.md "Options").
 //
 //   struct RobustTriangulationOptions {
 //     double sigma_m = 0.02;  // spread of the pairwise-median weights, metres

@@ -1,6 +1,6 @@
 #pragma once
 
-// The two plugin interfaces (DESIGN.md s.6). Implementations live in
+// The two plugin interfaces (docs/architecture.md s.6). Implementations live in
 // detectors/, synthetic/ (synthetic error models) and methods/; they are
 // registered in experiments/ (the composition root).
 

@@ -1,6 +1,6 @@
 #pragma once
 
-// Seeded, portable random numbers (DESIGN.md s.11: "seed every random stream
+// Seeded, portable random numbers (docs/architecture.md s.11: "seed every random stream
 // from (experiment seed, task id)").
 //
 // Why hand-written: the <random> engines are portable but the distributions

@@ -1,6 +1,6 @@
 #pragma once
 
-// Registry<Interface>: name -> factory for one plugin family (DESIGN.md s.6).
+// Registry<Interface>: name -> factory for one plugin family (docs/architecture.md s.6).
 // Registration is explicit (RegisterBuiltinDetectors(&registry) in
 // experiments/), never static self-registration, so nothing is silently
 // dropped by the linker. A factory builds a plugin from its options node,

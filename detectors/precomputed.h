@@ -1,6 +1,6 @@
 #pragma once
 
-// The `precomputed` detector (DESIGN.md s.6; docs/recordings.md): reads 2D
+// The `precomputed` detector (docs/architecture.md s.6; docs/recordings.md): reads 2D
 // detections that another tool wrote to disk, maps the file's keypoint order
 // to the experiment's keypoint set by name, and picks one person per view.
 //

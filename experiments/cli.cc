@@ -1,4 +1,4 @@
-// The only file that includes CLI11 (slow to compile; DEPENDENCIES.md).
+// The only file that includes CLI11 (slow to compile; docs/dependencies.md).
 #include "experiments/cli.h"
 
 #include <CLI/CLI.hpp>

@@ -1,6 +1,6 @@
 #pragma once
 
-// YAML experiments (DESIGN.md s.8, docs/yaml_reference.md): one file
+// YAML experiments (docs/architecture.md s.8, docs/yaml_reference.md): one file
 // describes a whole comparison. ParseExperiment validates it against the same
 // field lists that the plugins use; ExpandTasks turns it into tasks
 // (trial x detector x method x sweep point), each with a stable id derived

@@ -1,7 +1,7 @@
 #pragma once
 
 // The composition root: the one place that knows every built-in plugin
-// (DESIGN.md s.6). A new detector or method is one file plus one line here
+// (docs/architecture.md s.6). A new detector or method is one file plus one line here
 // (docs/adding_a_method.md).
 
 #include "core/plugins.h"

@@ -1,6 +1,6 @@
 #pragma once
 
-// The experiment runner (DESIGN.md s.8): runs the tasks of an experiment in
+// The experiment runner (docs/architecture.md s.8): runs the tasks of an experiment in
 // parallel, writes each task's result atomically (temporary file, then
 // rename), skips tasks whose result exists and matches their config (so a
 // killed run resumes), records failures and carries on, and merges the task
@@ -84,7 +84,8 @@ RunStatus InspectRun(const ExperimentSpec& spec, const Plugins& plugins, const s
 void PrintRunStatus(const RunStatus& status, std::ostream& out);
 
 // Merges the task and data files into OUT/results.h5 (written atomically).
-// Missing and failed tasks are reported on `log` and recorded in /summary;
+// Missing and failed tasks are reported on `log` (their /tasks records say
+// why; no /summary group is written, docs/hdf5_schema.md);
 // returns the path.
 std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins,
                      const std::string& out_dir, std::ostream& log);

@@ -1,6 +1,6 @@
 #pragma once
 
-// YAML -> ConfigNode. yaml-cpp stays in experiments/ (DESIGN.md s.1); every
+// YAML -> ConfigNode. yaml-cpp stays in experiments/ (docs/architecture.md s.1); every
 // key and value keeps its file and line so that errors further down can say
 // "experiment.yaml:12: unknown key 'sigmaa' ...".
 

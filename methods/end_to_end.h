@@ -1,6 +1,6 @@
 #pragma once
 
-// The `end_to_end` method (paper section F, DESIGN.md s.6 and s.11): joint
+// The `end_to_end` method (paper section F, docs/architecture.md s.6 and s.11): joint
 // coordinate trajectories, the subject's scales and marker offsets fitted
 // directly to the 2D keypoints of every camera by minimising the objective of
 // methods/reprojection_objective.h (confidence-weighted Huber reprojection
@@ -87,7 +87,7 @@ struct BSplineTrajectoryOptions {
   double init_smoothing = 1e-6;
   // Ceres threads (and kinematics threads). 1 = bit-identical results on any
   // machine load; > 1 is faster on one big trial but NOT bit-reproducible
-  // (Ceres sums per thread in a scheduling-dependent order, DESIGN.md s.11).
+  // (Ceres sums per thread in a scheduling-dependent order, docs/architecture.md s.11).
   int num_threads = 1;
 
   // The field rules plus min_scale < max_scale; throws hb::Error naming the field.
@@ -103,7 +103,7 @@ UniformCubicBSpline TrialSpline(const std::vector<double>& timestamps_s, double 
 // segment's control points).
 constexpr int kMinFramesForSpline = 4;
 
-// Chains of coordinates (DESIGN.md s.11): coordinates of joints on one
+// Chains of coordinates (docs/architecture.md s.11): coordinates of joints on one
 // unbranched chain of the body tree share a group (the shipped model: root +
 // arm, thumb, index, middle, ring, little). Each group lists coordinate
 // indices in increasing order; groups are ordered by their first coordinate.

@@ -172,7 +172,7 @@ ceres::Solver::Options SolverOptions(const SolveLimits& limits) {
   o.function_tolerance = limits.function_tolerance;
   o.parameter_tolerance = limits.parameter_tolerance;
   o.gradient_tolerance = limits.gradient_tolerance;
-  o.num_threads = 1;  // bit-identical results (DESIGN.md s.11)
+  o.num_threads = 1;  // bit-identical results (docs/architecture.md s.11)
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
   return o;

@@ -23,7 +23,7 @@
 // than 90 degrees off the optical axis). The world is conditioned too: points
 // are solved for in Y = (X - c) / s, with c the mean of the camera centres
 // and s their RMS distance from c, and mapped back, which removes the
-// dependence on where the world origin is (DESIGN.md s.10).
+// dependence on where the world origin is (docs/architecture.md s.10).
 
 #include <Eigen/Core>
 #include <functional>

@@ -1,6 +1,6 @@
 #pragma once
 
-// The `two_stage` method (paper sections E.1 and E.2, DESIGN.md s.6): the
+// The `two_stage` method (paper sections E.1 and E.2, docs/architecture.md s.6): the
 // traditional biomechanics pipeline, in which the OpenSim scaling and IK tools
 // of the paper are replaced by Ceres solves on the project's kinematic model
 // (docs/methods/two_stage.md):
@@ -21,7 +21,7 @@
 //    restarts.
 // Only keypoints with a model marker of the same name take part; the others
 // get status no_marker in the Reconstruction. Every solve is single-threaded
-// (bit-identical results whatever runs beside it, DESIGN.md s.11).
+// (bit-identical results whatever runs beside it, docs/architecture.md s.11).
 
 #include <string>
 

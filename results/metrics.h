@@ -1,6 +1,6 @@
 #pragma once
 
-// Metrics of a reconstruction (paper section G; DESIGN.md s.9), as library
+// Metrics of a reconstruction (paper section G; docs/architecture.md s.9), as library
 // functions on core types that return a record (after evo's ape()): the
 // value(s), a status, and how many points were used and how many were
 // excluded, and why. docs/metrics.md gives every formula, option and choice.
@@ -352,7 +352,7 @@ JitterResult TemporalJitter(const KeypointSet& keypoints, const Points3D& points
 // The experiment's `metrics:` block
 // ---------------------------------------------------------------------------
 
-// One flat options map for an experiment file (DESIGN.md s.8):
+// One flat options map for an experiment file (docs/architecture.md s.8):
 //   metrics: {gc_thresholds_px: [5, 10], confidence_threshold: 0.5, held_out_camera: true}
 // from which the per-metric options are derived.
 struct MetricsOptions {

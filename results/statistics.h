@@ -1,6 +1,6 @@
 #pragma once
 
-// Paired statistics for method comparisons (DESIGN.md s.9, paper section III):
+// Paired statistics for method comparisons (docs/architecture.md s.9, paper section III):
 // paired t-test, Wilcoxon signed-rank test, bootstrap confidence interval of
 // the mean difference, Cohen's d_z, Holm and Bonferroni corrections, and the
 // pairing of two labelled samples on their common trial ids.

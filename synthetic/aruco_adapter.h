@@ -1,6 +1,6 @@
 #pragma once
 
-// The one place that calls OpenCV's ChArUco API (DEPENDENCIES.md: OpenCV 4.6
+// The one place that calls OpenCV's ChArUco API (docs/dependencies.md: OpenCV 4.6
 // has the old contrib API, CharucoBoard::create / board->draw /
 // DetectorParameters::create / interpolateCornersCharuco; 4.7 renamed it).
 // Porting to another OpenCV means rewriting aruco_adapter.cc only.

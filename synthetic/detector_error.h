@@ -2,7 +2,7 @@
 
 // Synthetic 2D detectors: ground-truth keypoints projected through the rig
 // and corrupted by an error model whose end-point error matches a target
-// (DESIGN.md s.7; docs/synthetic.md "Detector error models").
+// (docs/architecture.md s.7; docs/synthetic.md "Detector error models").
 //
 // For each frame t, camera c and keypoint j whose true point the camera sees
 // (ViewCheck: in front, inside the image; otherwise missing: NaN with

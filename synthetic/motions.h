@@ -1,6 +1,6 @@
 #pragma once
 
-// Synthetic motions (DESIGN.md s.7): joint-coordinate trajectories [T][Q] of
+// Synthetic motions (docs/architecture.md s.7): joint-coordinate trajectories [T][Q] of
 // the paper's tasks and of a few free movements, at any frame rate and
 // duration, seeded.
 //

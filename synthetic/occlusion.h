@@ -1,6 +1,6 @@
 #pragma once
 
-// Self-occlusion of keypoints by the model's own geoms (DESIGN.md s.7), by ray
+// Self-occlusion of keypoints by the model's own geoms (docs/architecture.md s.7), by ray
 // casts: for each frame, camera and keypoint, is the keypoint hidden from the
 // camera centre by the model's geoms? Output [T][C][J] uint8 as
 // GroundTruth::occluded (1 = hidden).

@@ -1,7 +1,7 @@
 #pragma once
 
 // Headless rendering of a MuJoCo model through a camera's lens model
-// (DESIGN.md s.7 "rendered images"; docs/synthetic.md "Renders").
+// (docs/architecture.md s.7 "rendered images"; docs/synthetic.md "Renders").
 //
 // How: an EGL context on Mesa (surfaceless platform, else an EGL device; no X
 // server needed, llvmpipe on CPU), MuJoCo's own renderer (mjr_render) into its

@@ -1,6 +1,6 @@
 #pragma once
 
-// Synthetic camera rigs (DESIGN.md s.7): presets that make a calibrated Rig
+// Synthetic camera rigs (docs/architecture.md s.7): presets that make a calibrated Rig
 // from a few options.
 //
 // World frame of the presets (docs/synthetic.md "Rigs"): z up, origin on the

@@ -1,6 +1,6 @@
 #pragma once
 
-// Synthetic subjects (DESIGN.md s.7): sampled anthropometry, per-subject
+// Synthetic subjects (docs/architecture.md s.7): sampled anthropometry, per-subject
 // marker offsets and a seated thorax pose. docs/synthetic.md "Subjects" has
 // the sources and the reasoning behind every default.
 //

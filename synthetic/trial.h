@@ -1,6 +1,6 @@
 #pragma once
 
-// One synthetic trial with ground truth (DESIGN.md s.7): a subject sampled
+// One synthetic trial with ground truth (docs/architecture.md s.7): a subject sampled
 // from the population, a motion of the library, forward kinematics of the
 // scaled model with the subject's marker offsets, a rig, and self-occlusion
 // flags from ray casts against the model's geoms. Detections are added by the

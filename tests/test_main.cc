@@ -1,5 +1,5 @@
 // main() of every test executable: initialise glog once (Ceres logs through
-// it; DEPENDENCIES.md), then run the tests.
+// it; docs/dependencies.md), then run the tests.
 #include <glog/logging.h>
 #include <gtest/gtest.h>
 

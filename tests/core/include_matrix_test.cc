@@ -1,4 +1,4 @@
-// The include matrix of DESIGN.md s.1: detectors/, methods/, synthetic/ and
+// The include matrix of docs/architecture.md s.1: detectors/, methods/, synthetic/ and
 // results/ include only core/ (and third-party headers), never each other;
 // core/ includes only core/; experiments/ may include everything. yaml-cpp
 // lives in experiments/, HDF5 in results/ (and detectors/), toml++ and CLI11
@@ -74,7 +74,7 @@ TEST(IncludeMatrix, FoldersIncludeOnlyWhatTheyMay) {
       if (target.empty()) continue;  // system or third-party header
       EXPECT_TRUE(ok.count(target)) << inc.file << ":" << inc.line << " includes \""
                                     << inc.target << "\": " << folder << "/ may include only "
-                                    << "its own folder and lower layers (DESIGN.md s.1)";
+                                    << "its own folder and lower layers (docs/architecture.md s.1)";
     }
   }
   EXPECT_GT(checked, 10) << "found almost no includes: is HB_SOURCE_DIR right?";
@@ -102,7 +102,7 @@ TEST(IncludeMatrix, ThirdPartyLibrariesStayInTheirFolders) {
 }
 
 TEST(IncludeMatrix, SlowHeadersAreCompiledOnce) {
-  // CLI11 and toml++ are slow to compile: one .cc file each (DEPENDENCIES.md).
+  // CLI11 and toml++ are slow to compile: one .cc file each (docs/dependencies.md).
   for (const std::string header : {"CLI/", "toml++/"}) {
     std::set<std::string> files;
     for (const std::string folder : {"core", "detectors", "methods", "synthetic", "results",
@@ -128,7 +128,7 @@ TEST(IncludeMatrix, MethodsNeverSeeGroundTruth) {
       ++n;
       EXPECT_FALSE(std::regex_search(text, re))
           << fs::relative(entry.path(), HB_SOURCE_DIR).string() << ":" << n
-          << " mentions ground truth; methods must never see it (DESIGN.md s.1)";
+          << " mentions ground truth; methods must never see it (docs/architecture.md s.1)";
     }
   }
 }

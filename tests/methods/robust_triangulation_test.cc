@@ -104,7 +104,7 @@ TEST(RobustTriangulation, OneCameraIsOutlier) {
 
 TEST(RobustTriangulation, SmallSigmaRejectsBetterThanThePapers) {
   // A 30 px outlier moves the pairwise points by ~1-2 cm: sigma = 0.15 m
-  // keeps most of its weight, sigma = 0.02 m removes it (DESIGN.md s.10).
+  // keeps most of its weight, sigma = 0.02 m removes it (docs/architecture.md s.10).
   Scene s = MakeScene({0, 0, 0}, 4, 0.5, 8);
   Corrupt(&s, 2, 25, 18);
   RobustTriangulationOptions paper;

@@ -81,7 +81,7 @@ TEST(TriangulatePoint, ExactWithoutNoise) {
 
 TEST(TriangulatePoint, ExactWithTheWorldOriginFarAway) {
   // The same scene 1000+ m from the origin: conditioning keeps it exact
-  // (an unnormalised DLT moves with the origin, DESIGN.md s.10).
+  // (an unnormalised DLT moves with the origin, docs/architecture.md s.10).
   const Eigen::Vector3d target(1000, -1200, 900);
   const Rig rig = RingRig(target);
   const ConditionedRig conditioned(rig);

@@ -865,7 +865,7 @@ TEST(TemporalJitter, TooShortAndBadTimestamps) {
 }
 
 TEST(MetricsOptions, ExperimentBlockDerivesPerMetricOptions) {
-  // The block of DESIGN.md s.8.
+  // The block of docs/architecture.md s.8.
   ConfigNode node = ConfigNode::Map(SourceMark{"exp.yaml", 20, 1});
   ConfigNode thresholds = ConfigNode::Sequence();
   thresholds.Append(ConfigNode::Scalar("5"));
