@@ -792,18 +792,29 @@ void EndToEndOptions::Check() const {
   Mlp().Check();
 }
 
+namespace {
+
+// The one correspondence between EndToEndOptions' mlp_ fields and
+// MlpTrajectoryOptions: f(mlp_ field, MlpTrajectoryOptions field) for each.
+template <typename E, typename M, typename F>
+void ForEachMlpField(E& e, M& m, F f) {
+  f(e.mlp_hidden_widths, m.hidden_widths);
+  f(e.mlp_encoding_frequencies, m.encoding_frequencies);
+  f(e.mlp_iterations, m.iterations);
+  f(e.mlp_learning_rate_initial, m.learning_rate_initial);
+  f(e.mlp_learning_rate_final, m.learning_rate_final);
+  f(e.mlp_beta1, m.beta1);
+  f(e.mlp_beta2, m.beta2);
+  f(e.mlp_epsilon, m.epsilon);
+  f(e.mlp_weight_decay, m.weight_decay);
+  f(e.mlp_pretrain_iterations, m.pretrain_iterations);
+}
+
+}  // namespace
+
 MlpTrajectoryOptions EndToEndOptions::Mlp() const {
   MlpTrajectoryOptions o;
-  o.hidden_widths = mlp_hidden_widths;
-  o.encoding_frequencies = mlp_encoding_frequencies;
-  o.iterations = mlp_iterations;
-  o.learning_rate_initial = mlp_learning_rate_initial;
-  o.learning_rate_final = mlp_learning_rate_final;
-  o.beta1 = mlp_beta1;
-  o.beta2 = mlp_beta2;
-  o.epsilon = mlp_epsilon;
-  o.weight_decay = mlp_weight_decay;
-  o.pretrain_iterations = mlp_pretrain_iterations;
+  ForEachMlpField(*this, o, [](const auto& mine, auto& theirs) { theirs = mine; });
   return o;
 }
 
@@ -814,16 +825,7 @@ void EndToEndOptions::ApplyMlpPreset() {
   } else if (mlp_preset != "default") {
     HB_THROW(UnknownNameMessage("end_to_end mlp_preset", mlp_preset, {"default", "paper"}));
   }
-  mlp_hidden_widths = p.hidden_widths;
-  mlp_encoding_frequencies = p.encoding_frequencies;
-  mlp_iterations = p.iterations;
-  mlp_learning_rate_initial = p.learning_rate_initial;
-  mlp_learning_rate_final = p.learning_rate_final;
-  mlp_beta1 = p.beta1;
-  mlp_beta2 = p.beta2;
-  mlp_epsilon = p.epsilon;
-  mlp_weight_decay = p.weight_decay;
-  mlp_pretrain_iterations = p.pretrain_iterations;
+  ForEachMlpField(*this, p, [](auto& mine, const auto& theirs) { mine = theirs; });
 }
 
 EndToEndOptions EndToEndOptions::FromConfig(const ConfigNode& node) {
