@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "core/error.h"
+
 namespace hb::testing {
 
 // A fresh, empty directory for one test, under the build tree; removed when
@@ -30,5 +32,17 @@ void WriteFile(const std::string& path, const std::string& text);
 std::string ReadFile(const std::string& path);
 // Runs a shell command; returns its exit status and captures stdout+stderr.
 int RunCommand(const std::string& command, std::string* output);
+
+// The message of the hb::Error that f() throws; "" when it throws none (so
+// that a HasSubstr expectation on the message fails).
+template <typename F>
+std::string ErrorOf(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 }  // namespace hb::testing

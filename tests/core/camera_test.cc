@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "tests/testing.h"
 
 namespace hb {
 namespace {
@@ -20,15 +21,7 @@ using ::testing::HasSubstr;
 constexpr double kPi = 3.14159265358979323846;
 
 // Message of the hb::Error that `f` throws ("" when it does not throw).
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using hb::testing::ErrorOf;
 
 RigidTransform RandomPose(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1, 1);

@@ -24,15 +24,7 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 using testing::TempDir;
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using hb::testing::ErrorOf;
 
 std::string Fixture(const std::string& name) {
   return testing::SourcePath("tests/data/rigs/" + name);

@@ -79,14 +79,7 @@ Observations2D DetectOn(const PrecomputedOptions& o, const std::string& dir = Fi
   return PrecomputedDetector(o).Detect(in);
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using hb::testing::ErrorOf;
 
 // Every detection of the subject equals the true projection (the fixture
 // writes 9 decimals: 1e-6 px leaves room for the rounding).

@@ -36,14 +36,7 @@ using ::testing::HasSubstr;
 
 std::string FixtureYaml() { return testing::SourcePath("tests/data/recordings/fixture.yaml"); }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using hb::testing::ErrorOf;
 
 // An experiment text whose relative paths resolve against `dir`.
 ExperimentSpec SpecIn(const std::string& text, const std::string& dir) {

@@ -294,15 +294,7 @@ TEST(FitBSplineTrajectory, InitialFailedFramesAreSkipped) {
   EXPECT_LT(MarkerError(fit, s).second, 1e-3);
 }
 
-template <typename F>
-std::string ErrorOf(F f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using hb::testing::ErrorOf;
 
 TEST(FitBSplineTrajectory, BadInput) {
   const Synthetic s = MakeSynthetic(6, 0, false);

@@ -24,15 +24,7 @@ using ::testing::HasSubstr;
 
 const KinematicModel& Model() { return testing::ShippedArmModel(); }
 
-template <typename F>
-std::string ErrorOf(F f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using hb::testing::ErrorOf;
 
 // The keypoints of the arm and thorax that a hand detector does not report.
 const std::set<std::string>& ArmKeypoints() {
