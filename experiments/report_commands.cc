@@ -21,6 +21,7 @@
 #include "experiments/plugins.h"
 #include "experiments/synthetic_source.h"
 #include "experiments/yaml_config.h"
+#include "results/detector_metrics.h"
 #include "results/hdf5_store.h"
 #include "results/plot.h"
 #include "results/report.h"
@@ -189,6 +190,29 @@ void WriteGcFigures(const Context& ctx, const std::string& dir, ReportSummary* s
     summary->files.push_back(stem + ".png");
     summary->files.push_back(stem + ".svg");
   }
+}
+
+// ---------------------------------------------------------------------------
+// Detector leaderboard (docs/reports.md "Detector leaderboard"): one figure
+// per reference the records have detector metrics for.
+// ---------------------------------------------------------------------------
+void WriteDetectorLeaderboards(const Context& ctx, const std::string& dir, ReportSummary* summary) {
+  int written = 0;
+  for (const DetectorReference reference : {DetectorReference::kGroundTruth, DetectorReference::kAgreement}) {
+    const DetectorLeaderboard board = BuildDetectorLeaderboard(ctx.records, reference);
+    for (const std::string& n : board.notes) summary->notes.push_back("detector leaderboard: " + n);
+    if (board.entries.empty()) continue;
+    ++written;
+    const std::string stem = StrCat("figures/detector_leaderboard_", DetectorReferenceName(reference));
+    WriteFigure(DetectorLeaderboardFigure(board), dir + "/" + stem);
+    summary->files.push_back(stem + ".png");
+    summary->files.push_back(stem + ".svg");
+  }
+  if (written == 0)
+    summary->notes.push_back(
+        "detector leaderboard: no ok task has detector metrics with PCK at 5 px (det_pck_5px or "
+        "det_agree_pck_5px; metrics.detector_metrics off, pck_thresholds_px without 5, or results "
+        "written before they existed): no figure");
 }
 
 // Fig. 4: joint angles over time, ground truth and every method that has them.
@@ -767,6 +791,8 @@ std::string Describe(const std::string& file) {
   if (file.rfind("figures/gc_curve_", 0) == 0) return "GC curve per method with a 95% CI across subjects (Fig. 5)";
   if (file.rfind("figures/joint_angles_", 0) == 0) return "joint angles over time (Fig. 4)";
   if (file.rfind("figures/error_vs_sweep", 0) == 0) return "metrics against the swept detector setting";
+  if (file.rfind("figures/detector_leaderboard_", 0) == 0)
+    return "detectors ranked by PCK@5 px: PCK curve and EPE with 95% CIs across trials";
   if (file.find("overlay.avi") != std::string::npos) return "reprojection overlay video, MJPG (Fig. 3)";
   if (file.rfind("overlays/", 0) == 0) return "reprojection overlay on every camera (Fig. 3)";
   return "";
@@ -965,6 +991,7 @@ ReportSummary WriteReport(const std::string& results_path, const ReportOptions& 
   WriteGcFigures(ctx, dir, &summary);
   WriteJointAngleFigure(ctx, options, dir, &summary);
   WriteSweepFigure(ctx, dir, &summary);
+  WriteDetectorLeaderboards(ctx, dir, &summary);
   if (options.overlays) {
     WriteOverlays(ctx, options, dir, &summary, log);
   } else {

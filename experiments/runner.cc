@@ -16,8 +16,10 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/version.h"
+#include "experiments/detector_stats_commands.h"
 #include "experiments/effective_config.h"
 #include "experiments/recordings_source.h"
+#include "results/detector_metrics.h"
 #include "results/metrics.h"
 
 namespace hb {
@@ -103,16 +105,11 @@ TaskState ProbeTaskFile(const std::string& path, const TaskSpec& task, std::stri
   }
 }
 
-// Caches trials and detections by id across the tasks of one run: each is
-// computed once, by whichever worker needs it first.
-class DataCache {
+// Caches values by key across the tasks of one run: each is computed once,
+// by whichever worker needs it first (the others wait for it).
+template <typename Entry>
+class OnceCache {
  public:
-  struct Entry {
-    Trial trial;            // rig, keypoints, ground truth + this detector's detections
-    std::string detector;   // detector label
-    std::vector<std::string> detector_notes;  // Detector::DetectWithNotes
-  };
-
   std::shared_ptr<const Entry> Get(const std::string& key,
                                    const std::function<std::shared_ptr<const Entry>()>& make) {
     std::shared_future<std::shared_ptr<const Entry>> future;
@@ -143,6 +140,72 @@ class DataCache {
   std::mutex mutex_;
   std::map<std::string, std::shared_future<std::shared_ptr<const Entry>>> entries_;
 };
+
+// Trials and detections, by DetectionsId.
+struct DataEntry {
+  Trial trial;            // rig, keypoints, ground truth + this detector's detections
+  std::string detector;   // detector label
+  std::vector<std::string> detector_notes;  // Detector::DetectWithNotes
+};
+using DataCache = OnceCache<DataEntry>;
+
+// A (trial, detector)'s detector metrics: they depend on the detections and
+// the metrics options only, not on the method, so the tasks of every method
+// share them (DetectorMetricsKey).
+struct DetectorMetricsEntry {
+  std::vector<std::pair<std::string, double>> metrics;
+  std::vector<std::string> notes;
+};
+using DetectorMetricsCache = OnceCache<DetectorMetricsEntry>;
+
+std::string DetectorMetricsKey(const std::string& data_id, const MetricsOptions& m) {
+  return StrCat(data_id, "|", m.detector_metrics, "|",
+                Join([&] {
+                  std::vector<std::string> t;
+                  for (double d : m.pck_thresholds_px) t.push_back(FormatDouble(d));
+                  return t;
+                }(), ","),
+                "|", FormatDouble(m.pck_auc_max_px), "|", FormatDouble(m.detector_gross_px), "|",
+                m.detector_confidence_bins);
+}
+
+// The detector metrics of one (trial, detector) as `metrics.detector_metrics`
+// says (docs/metrics.md "Detector metrics"): against the ground truth, or
+// the leave-one-camera-out agreement through robust_triangulation (one
+// triangulation per camera), or none. What could not be computed is noted.
+DetectorMetricsEntry ComputeDetectorMetricsEntry(const MetricsOptions& m, const Trial& trial,
+                                                 const Observations2D& obs) {
+  DetectorMetricsEntry out;
+  if (m.detector_metrics == "off") return out;
+  DetectorMetricsOptions o;
+  o.pck_thresholds_px = m.pck_thresholds_px;
+  o.auc_max_px = m.pck_auc_max_px;
+  o.gross_px = m.detector_gross_px;
+  o.confidence_bins = m.detector_confidence_bins;
+  const bool truth = m.detector_metrics == "ground_truth" ||
+                     (m.detector_metrics == "auto" && trial.ground_truth.has_value());
+  DetectorMetricsInput input;
+  if (truth) {
+    if (!trial.ground_truth) {
+      out.notes.push_back(
+          "detector metrics: none (metrics.detector_metrics: ground_truth, and the trial has no "
+          "ground truth)");
+      return out;
+    }
+    input = GroundTruthMetricsInput(trial.rig, obs, *trial.ground_truth);
+  } else {
+    if (trial.rig.size() < 3) {
+      out.notes.push_back(StrCat("detector metrics: none (agreement needs at least 3 cameras, the rig has ",
+                                 trial.rig.size(), ")"));
+      return out;
+    }
+    static const std::vector<uint8_t> kNoFlags;
+    input = AgreementMetricsInput(trial.rig, obs, RobustTriangulatePoints, AgreementOptions{},
+                                  trial.ground_truth ? trial.ground_truth->occluded : kNoFlags);
+  }
+  AppendDetectorMetrics(ComputeDetectorMetrics(input, obs.keypoints(), o), &out.metrics, &out.notes);
+  return out;
+}
 
 GeometricConsistencyOptions GcOptions(const MetricsOptions& m) { return m.Gc(); }
 
@@ -324,6 +387,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
       << options.jobs << " job" << (options.jobs > 1 ? "s" : "") << "\n";
 
   DataCache cache;
+  DetectorMetricsCache detector_metrics_cache;
   std::mutex model_mutex;
   std::map<int, std::shared_ptr<const KinematicModel>> model_cache;
   std::atomic<size_t> next{0};
@@ -373,7 +437,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
       const std::string data_id = DetectionsId(point, t);
       auto data = cache.Get(data_id, [&] {
         const std::string path = DataPath(options.out_dir, data_id);
-        auto entry = std::make_shared<DataCache::Entry>();
+        auto entry = std::make_shared<DataEntry>();
         entry->detector = record.detector;
         std::error_code ec;
         if (fs::exists(path, ec)) {
@@ -387,7 +451,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
               if (entry->trial.observations.size() == 1) {
                 entry->detector = entry->trial.observations.begin()->first;
                 entry->detector_notes = f.ReadDetectionNotes(t.trial_id, entry->detector);
-                return std::shared_ptr<const DataCache::Entry>(entry);
+                return std::shared_ptr<const DataEntry>(entry);
               }
             }
           } catch (const Error&) {
@@ -405,7 +469,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
           f.WriteTrial(entry->trial);
           f.WriteDetectionNotes(t.trial_id, record.detector, entry->detector_notes);
         });
-        return std::shared_ptr<const DataCache::Entry>(entry);
+        return std::shared_ptr<const DataEntry>(entry);
       });
       const Trial& trial = data->trial;
       const Observations2D& obs = trial.observations.at(data->detector);
@@ -441,6 +505,14 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
       const std::string determinacy = DeterminacySummary(*rec);
       if (!determinacy.empty()) record.notes.push_back("observability: " + determinacy);
       ComputeMetrics(point, trial, obs, *rec, &record);
+      {
+        const auto det = detector_metrics_cache.Get(DetectorMetricsKey(data_id, point.metrics), [&] {
+          return std::make_shared<const DetectorMetricsEntry>(
+              ComputeDetectorMetricsEntry(point.metrics, trial, obs));
+        });
+        record.metrics.insert(record.metrics.end(), det->metrics.begin(), det->metrics.end());
+        record.notes.insert(record.notes.end(), det->notes.begin(), det->notes.end());
+      }
       if (point.metrics.held_out_camera) HeldOutMetrics(point, trial, obs, *method, in, &record);
       record.status = "ok";
     } catch (const Error& e) {

@@ -937,8 +937,40 @@ const OptionFields<MetricsOptions>& MetricsOptions::Fields() {
                 "also fit without each camera and report GC on it")
            .Add("require_convergence", &O::require_convergence, "",
                 "a task whose method had a solve that did not converge is failed (false: ok, "
-                "counted as not converged in status and reports)");
+                "counted as not converged in status and reports)")
+           .Add("detector_metrics", &O::detector_metrics, "",
+                "detector 2D metrics per task: auto (ground truth when the trial has it, else "
+                "agreement with the other cameras), ground_truth, agreement or off",
+                Rule::OneOf({"auto", "ground_truth", "agreement", "off"}))
+           .Add("pck_thresholds_px", &O::pck_thresholds_px, "px",
+                "d of the detector metrics' PCK@d (finite, strictly increasing)", Rule::Positive())
+           .Add("pck_auc_max_px", &O::pck_auc_max_px, "px",
+                "the detector metrics' AUC integrates PCK(d) over 0..this, divided by it",
+                Rule::Positive())
+           .Add("detector_gross_px", &O::detector_gross_px, "px",
+                "gross detector error for the AUROC of confidence", Rule::Positive())
+           .Add("detector_confidence_bins", &O::detector_confidence_bins, "",
+                "equal-count confidence bins of the detector calibration metrics",
+                Rule::AtLeast(1));
   return *f;
+}
+
+void MetricsOptions::Check() const {
+  Fields().Check(*this);
+  for (size_t k = 0; k < pck_thresholds_px.size(); ++k) {
+    const double d = pck_thresholds_px[k];
+    if (!std::isfinite(d))
+      HB_THROW("MetricsOptions::pck_thresholds_px[", k, "] = ", FormatDouble(d),
+               ". Violated constraint: finite");
+    if (k > 0 && !(d > pck_thresholds_px[k - 1]))
+      HB_THROW("MetricsOptions::pck_thresholds_px[", k, "] = ", FormatDouble(d),
+               " <= the threshold before it (", FormatDouble(pck_thresholds_px[k - 1]),
+               "). Violated constraint: strictly increasing");
+  }
+  for (const auto& [name, v] : {std::make_pair("pck_auc_max_px", pck_auc_max_px),
+                                std::make_pair("detector_gross_px", detector_gross_px)})
+    if (!std::isfinite(v))
+      HB_THROW("MetricsOptions::", name, " = ", FormatDouble(v), ". Violated constraint: finite");
 }
 
 GeometricConsistencyOptions MetricsOptions::Gc() const {

@@ -376,10 +376,26 @@ struct MetricsOptions {
   // its convergence test (SolverSummary::solves_not_converged > 0) is a
   // failure; false: it is ok and counted as not converged.
   bool require_convergence = false;
+  // Detector-level 2D metrics of every task's detections (docs/metrics.md
+  // "Detector metrics"; results/detector_metrics.h): "auto" = against the
+  // projected ground truth when the trial has it, else the leave-one-camera-
+  // out agreement with the other cameras; "ground_truth" (trials without it
+  // get none, noted); "agreement" (also on synthetic trials); "off".
+  std::string detector_metrics = "auto";
+  // d of the reported det_pck_<d>px, px (finite, > 0, strictly increasing).
+  std::vector<double> pck_thresholds_px = {2, 5, 10};
+  // D of det_auc_<D>px: PCK(d) integrated over 0..D and divided by D, px.
+  double pck_auc_max_px = 30;
+  // "Gross" detector error of det_auroc_gross_<g>px, px.
+  double detector_gross_px = 10;
+  // Equal-count confidence bins of det_epe_median_confbin<k>_px (1 = least confident).
+  int detector_confidence_bins = 5;
 
   GeometricConsistencyOptions Gc() const;
   PixelMpjpeOptions PixelMpjpe() const;
-  void Check() const { Fields().Check(*this); }
+  // The field rules, then the detector metrics' own (finite, increasing
+  // thresholds; DetectorMetricsOptions::Check) with MetricsOptions' field names.
+  void Check() const;
   static const OptionFields<MetricsOptions>& Fields();
 };
 

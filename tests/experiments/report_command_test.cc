@@ -68,6 +68,29 @@ TEST_F(ReportCommand, RegeneratesThePublishedQuickstartTables) {
   EXPECT_EQ(testing::ReadFile(again + "/table2.csv"), testing::ReadFile(out + "/table2.csv"));
 }
 
+// The quickstart's tasks carry detector metrics against the ground truth
+// (metrics.detector_metrics: auto on synthetic trials): the report draws the
+// ground-truth leaderboard, lists it, and draws no agreement one; a second
+// report (a fresh process) writes the same SVG byte for byte.
+TEST_F(ReportCommand, DetectorLeaderboardIsWrittenAndIdenticalTwice) {
+  std::string log;
+  const std::string a = dir_->File("board_a"), b = dir_->File("board_b");
+  for (const std::string& out : {a, b})
+    ASSERT_EQ(testing::RunCommand(Exe() + " report " + Results() + " -o " + out + " --no-overlays", &log), 0)
+        << log;
+  const std::string stem = "figures/detector_leaderboard_ground_truth";
+  const std::string index = testing::ReadFile(a + "/README.md");
+  for (const std::string& f : {stem + ".png", stem + ".svg"}) {
+    EXPECT_TRUE(fs::exists(a + "/" + f)) << f;
+    EXPECT_THAT(index, HasSubstr("`" + f + "`: detectors ranked by PCK@5 px"));
+  }
+  EXPECT_FALSE(fs::exists(a + "/figures/detector_leaderboard_agreement.svg"));
+  const std::string svg = testing::ReadFile(a + "/" + stem + ".svg");
+  EXPECT_THAT(svg, HasSubstr(">threshold d (px)</text>"));
+  EXPECT_THAT(svg, HasSubstr(">1. "));
+  EXPECT_EQ(svg, testing::ReadFile(b + "/" + stem + ".svg"));
+}
+
 // What the run holds, read from the file (the quickstart's methods change).
 struct RunContents {
   std::string trial;

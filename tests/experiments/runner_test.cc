@@ -204,6 +204,86 @@ TEST(Runner, SameSeedSameNumbersForAnyNumberOfJobs) {
   EXPECT_EQ(a, NumericContent(dir.File("j3/results.h5")));
 }
 
+// Detector metrics (docs/metrics.md "Detector metrics"): every task gets
+// them from its detections, against the ground truth on synthetic trials by
+// default; they do not depend on the method.
+TEST(Runner, RecordsDetectorMetricsThatDoNotDependOnTheMethod) {
+  testing::TempDir dir;
+  const RunSummary s = RunSpec(Spec(), dir.File("out"), 2);
+  ASSERT_EQ(s.failed, 0);
+  const ResultFile f = ResultFile::Open(s.combined_path);
+  std::map<std::pair<std::string, std::string>, std::vector<std::pair<std::string, double>>> by_data;
+  std::map<std::string, double> epe_by_detector;
+  for (const std::string& id : f.TaskIds()) {
+    const TaskRecord r = f.ReadTaskRecord(id);
+    std::vector<std::pair<std::string, double>> det;
+    for (const auto& [n, v] : r.metrics) {
+      EXPECT_EQ(n.find("det_agree_"), std::string::npos) << n;
+      if (n.rfind("det_", 0) == 0) det.emplace_back(n, v);
+    }
+    std::map<std::string, double> m(det.begin(), det.end());
+    SCOPED_TRACE(r.trial_id + " " + r.detector + " " + r.method);
+    for (const char* name : {"det_epe_px", "det_epe_median_px", "det_pck_2px", "det_pck_5px",
+                             "det_pck_10px", "det_auc_30px", "det_detected_share", "det_epe_hand_px",
+                             "det_pck_arm_5px", "det_auc_fingertips_30px", "det_auroc_gross_10px",
+                             "det_epe_median_confbin1_px", "det_epe_p90_confbin5_px"})
+      EXPECT_TRUE(m.count(name)) << name;
+    EXPECT_GT(m["det_epe_px"], 0);
+    EXPECT_LE(m["det_pck_2px"], m["det_pck_5px"]);
+    EXPECT_LE(m["det_pck_5px"], m["det_pck_10px"]);
+    EXPECT_LE(m["det_pck_10px"], m["det_detected_share"]);
+    EXPECT_GT(m["det_auc_30px"], 0);
+    EXPECT_LT(m["det_auc_30px"], 1);
+    // Every method of a trial x detector has the same values, bit for bit.
+    const auto key = std::make_pair(r.trial_id, r.detector);
+    if (by_data.count(key)) {
+      EXPECT_EQ(by_data[key], det);
+    } else {
+      by_data[key] = det;
+    }
+    epe_by_detector[r.detector] += m["det_epe_px"];
+    bool noted = false;
+    for (const std::string& n : r.notes)
+      noted = noted || n.find("det_metrics: ") == 0;
+    EXPECT_TRUE(noted);
+  }
+  EXPECT_EQ(by_data.size(), 4u);
+  // rtm_hand5 is the better detector (smaller errors) than hrnet_onehand10k.
+  EXPECT_LT(epe_by_detector["good"], epe_by_detector["bad"]);
+}
+
+TEST(Runner, AgreementDetectorMetricsAreTheSameForAnyNumberOfJobs) {
+  testing::TempDir dir;
+  const std::string text = std::string(kExperiment) +
+                           "metrics: {detector_metrics: agreement, pck_thresholds_px: [3, 8], "
+                           "pck_auc_max_px: 20}\n";
+  const ExperimentSpec spec = Spec(text);
+  RunSpec(spec, dir.File("j1"), 1);
+  RunSpec(spec, dir.File("j3"), 3);
+  const std::string a = NumericContent(dir.File("j1/results.h5"));
+  EXPECT_EQ(a, NumericContent(dir.File("j3/results.h5")));
+  EXPECT_THAT(a, AllOf(HasSubstr("det_agree_pck_3px="), HasSubstr("det_agree_auc_20px="),
+                       HasSubstr("det_agree_epe_hand_px="), HasSubstr("det_agree_auroc_gross_10px=")));
+  EXPECT_THAT(a, ::testing::Not(HasSubstr("det_pck_")));
+  EXPECT_THAT(a, ::testing::Not(HasSubstr("det_agree_pck_5px")));
+  // Off: no detector metric at all.
+  RunSpec(Spec(std::string(kExperiment) + "metrics: {detector_metrics: off}\n"), dir.File("off"), 2);
+  EXPECT_THAT(NumericContent(dir.File("off/results.h5")), ::testing::Not(HasSubstr("det_")));
+}
+
+TEST(Runner, DetectorMetricOptionsAreChecked) {
+  EXPECT_THAT(testing::ErrorOf([] { Spec(std::string(kExperiment) + "metrics: {detector_metrics: gt}\n"); }),
+              AllOf(HasSubstr("detector_metrics = 'gt'"), HasSubstr("auto, ground_truth, agreement, off")));
+  EXPECT_THAT(testing::ErrorOf([] {
+                Spec(std::string(kExperiment) + "metrics: {pck_thresholds_px: [5, 2]}\n");
+              }),
+              HasSubstr("pck_thresholds_px[1] = 2 <= the threshold before it (5)"));
+  EXPECT_THAT(testing::ErrorOf([] {
+                Spec(std::string(kExperiment) + "metrics: {pck_thresholds_px: [-1]}\n");
+              }),
+              HasSubstr("pck_thresholds_px = -1"));
+}
+
 TEST(Runner, RerunSkipsFinishedTasksAndRedoesDamagedOnes) {
   testing::TempDir dir;
   const ExperimentSpec spec = Spec();
