@@ -198,12 +198,14 @@ void WriteGcFigures(const Context& ctx, const std::string& dir, ReportSummary* s
 // ---------------------------------------------------------------------------
 void WriteDetectorLeaderboards(const Context& ctx, const std::string& dir, ReportSummary* summary) {
   int written = 0;
-  for (const DetectorReference reference : {DetectorReference::kGroundTruth, DetectorReference::kAgreement}) {
+  for (const DetectorReference reference :
+       {DetectorReference::kGroundTruth, DetectorReference::kAgreement}) {
     const DetectorLeaderboard board = BuildDetectorLeaderboard(ctx.records, reference);
     for (const std::string& n : board.notes) summary->notes.push_back("detector leaderboard: " + n);
     if (board.entries.empty()) continue;
     ++written;
-    const std::string stem = StrCat("figures/detector_leaderboard_", DetectorReferenceName(reference));
+    const std::string stem =
+        StrCat("figures/detector_leaderboard_", DetectorReferenceName(reference));
     WriteFigure(DetectorLeaderboardFigure(board), dir + "/" + stem);
     summary->files.push_back(stem + ".png");
     summary->files.push_back(stem + ".svg");

@@ -195,15 +195,17 @@ DetectorMetricsEntry ComputeDetectorMetricsEntry(const MetricsOptions& m, const 
     input = GroundTruthMetricsInput(trial.rig, obs, *trial.ground_truth);
   } else {
     if (trial.rig.size() < 3) {
-      out.notes.push_back(StrCat("detector metrics: none (agreement needs at least 3 cameras, the rig has ",
-                                 trial.rig.size(), ")"));
+      out.notes.push_back(StrCat(
+          "detector metrics: none (agreement needs at least 3 cameras, the rig has ",
+          trial.rig.size(), ")"));
       return out;
     }
     static const std::vector<uint8_t> kNoFlags;
     input = AgreementMetricsInput(trial.rig, obs, RobustTriangulatePoints, AgreementOptions{},
                                   trial.ground_truth ? trial.ground_truth->occluded : kNoFlags);
   }
-  AppendDetectorMetrics(ComputeDetectorMetrics(input, obs.keypoints(), o), &out.metrics, &out.notes);
+  AppendDetectorMetrics(ComputeDetectorMetrics(input, obs.keypoints(), o), &out.metrics,
+                        &out.notes);
   return out;
 }
 
@@ -506,7 +508,8 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
       if (!determinacy.empty()) record.notes.push_back("observability: " + determinacy);
       ComputeMetrics(point, trial, obs, *rec, &record);
       {
-        const auto det = detector_metrics_cache.Get(DetectorMetricsKey(data_id, point.metrics), [&] {
+        const std::string key = DetectorMetricsKey(data_id, point.metrics);
+        const auto det = detector_metrics_cache.Get(key, [&] {
           return std::make_shared<const DetectorMetricsEntry>(
               ComputeDetectorMetricsEntry(point.metrics, trial, obs));
         });

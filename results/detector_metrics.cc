@@ -18,7 +18,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 std::string Px(double d) { return FormatDouble(d) + "px"; }
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // The pixel of p in `camera` when p is finite, in front and projects onto the
@@ -86,7 +87,8 @@ void CheckInput(const DetectorMetricsInput& in, const KeypointSet& keypoints) {
 // One selection's entries: the quantity names with `group` ("" or "_hand")
 // before the unit.
 void AppendSummary(const std::string& p, const std::string& group, const DetectionSummary& s,
-                   const DetectorMetricsOptions& o, std::vector<std::pair<std::string, double>>* m) {
+                   const DetectorMetricsOptions& o,
+                   std::vector<std::pair<std::string, double>>* m) {
   if (s.has_epe) {
     m->emplace_back(p + "epe" + group + "_px", s.epe_mean_px);
     m->emplace_back(p + "epe_median" + group + "_px", s.epe_median_px);
@@ -101,8 +103,10 @@ void AppendSummary(const std::string& p, const std::string& group, const Detecti
 
 std::string SummaryNote(const std::string& p, const std::string& group, const DetectionSummary& s) {
   std::string text = StrCat(p, "metrics", group, ": ", s.CountsText());
-  if (!s.has_pck) text += "; no keypoint with a reference: no PCK, AUC or detected share";
-  else if (!s.has_epe) text += "; nothing detected: no EPE";
+  if (!s.has_pck)
+    text += "; no keypoint with a reference: no PCK, AUC or detected share";
+  else if (!s.has_epe)
+    text += "; nothing detected: no EPE";
   return text;
 }
 
@@ -110,8 +114,10 @@ std::string SummaryNote(const std::string& p, const std::string& group, const De
 
 const char* DetectorReferenceName(DetectorReference reference) {
   switch (reference) {
-    case DetectorReference::kGroundTruth: return "ground_truth";
-    case DetectorReference::kAgreement: return "agreement";
+    case DetectorReference::kGroundTruth:
+      return "ground_truth";
+    case DetectorReference::kAgreement:
+      return "agreement";
   }
   return "?";
 }
@@ -156,8 +162,8 @@ DetectorMetricsInput GroundTruthMetricsInput(const Rig& rig, const Observations2
   if (!truth.occluded.empty()) {
     if (truth.occluded.size() != in.size())
       HB_THROW("GroundTruthMetricsInput: the ground truth has ", truth.occluded.size(),
-               " occlusion flags for ", in.num_frames, " frames x ", in.num_cameras,
-               " cameras x ", in.num_keypoints, " keypoints (need 0 or ", in.size(), ")");
+               " occlusion flags for ", in.num_frames, " frames x ", in.num_cameras, " cameras x ",
+               in.num_keypoints, " keypoints (need 0 or ", in.size(), ")");
     in.occluded = truth.occluded;
   }
   for (int t = 0; t < in.num_frames; ++t)
@@ -265,13 +271,14 @@ DetectorMetricsResult ComputeDetectorMetrics(const DetectorMetricsInput& input,
   for (const KeypointGroup& g : DetectorKeypointGroups(keypoints)) {
     std::vector<uint8_t> in_group(J, 0);
     for (int j : g.indices) in_group[j] = 1;
-    r.groups.emplace_back(g.name, Summarise(input, options, [&](size_t i) { return in_group[i % J] != 0; }));
+    r.groups.emplace_back(
+        g.name, Summarise(input, options, [&](size_t i) { return in_group[i % J] != 0; }));
   }
   if (!input.occluded.empty()) {
-    r.groups.emplace_back("visible",
-                          Summarise(input, options, [&](size_t i) { return input.occluded[i] == 0; }));
-    r.groups.emplace_back("occluded",
-                          Summarise(input, options, [&](size_t i) { return input.occluded[i] != 0; }));
+    r.groups.emplace_back(
+        "visible", Summarise(input, options, [&](size_t i) { return input.occluded[i] == 0; }));
+    r.groups.emplace_back(
+        "occluded", Summarise(input, options, [&](size_t i) { return input.occluded[i] != 0; }));
   }
   // Calibration over the detections with a reference (the others have a NaN
   // error and are excluded by ConfidenceErrorStatistics).
@@ -288,8 +295,8 @@ void AppendDetectorMetrics(const DetectorMetricsResult& result,
   const std::string p = DetectorMetricPrefix(result.reference);
   const DetectorMetricsOptions& o = result.options;
   AppendSummary(p, "", result.all, o, metrics);
-  notes->push_back(SummaryNote(p, "", result.all) + " (reference: " +
-                   DetectorReferenceName(result.reference) + ")");
+  notes->push_back(SummaryNote(p, "", result.all) +
+                   " (reference: " + DetectorReferenceName(result.reference) + ")");
   for (const auto& [name, s] : result.groups) {
     AppendSummary(p, "_" + name, s, o, metrics);
     notes->push_back(SummaryNote(p, "_" + name, s));
@@ -317,9 +324,10 @@ void AppendDetectorMetrics(const DetectorMetricsResult& result,
       absent.push_back(bin + " (empty)");
     }
   }
-  std::string text = StrCat(p, "calibration: ", c.n, " (confidence, error) pairs; excluded ",
-                            c.excluded, " (missing detection or no reference); ",
-                            c.rank_bins.size(), " equal-count confidence bins, 1 = least confident");
+  std::string text =
+      StrCat(p, "calibration: ", c.n, " (confidence, error) pairs; excluded ", c.excluded,
+             " (missing detection or no reference); ", c.rank_bins.size(),
+             " equal-count confidence bins, 1 = least confident");
   if (!absent.empty()) text += "; absent: " + Join(absent, ", ");
   notes->push_back(text);
 }
@@ -352,19 +360,22 @@ std::vector<double> PckThresholds(const TaskRecord& r, const std::string& prefix
 }
 
 LeaderboardValue ValueOf(const std::vector<double>& v, double level) {
-  const CurveBand b = MeanWithConfidenceBand({0}, [&] {
-    std::vector<std::vector<double>> c;
-    for (double x : v) c.push_back({x});
-    return c;
-  }(), level);
+  const CurveBand b = MeanWithConfidenceBand(
+      {0},
+      [&] {
+        std::vector<std::vector<double>> c;
+        for (double x : v) c.push_back({x});
+        return c;
+      }(),
+      level);
   return {b.mean[0], b.lower[0], b.upper[0], b.n};
 }
 
 }  // namespace
 
 DetectorLeaderboard BuildDetectorLeaderboard(const std::vector<TaskRecord>& records,
-                                             DetectorReference reference,
-                                             double rank_threshold_px, double confidence_level) {
+                                             DetectorReference reference, double rank_threshold_px,
+                                             double confidence_level) {
   DetectorLeaderboard out;
   out.reference = reference;
   out.prefix = DetectorMetricPrefix(reference);
@@ -403,8 +414,8 @@ DetectorLeaderboard BuildDetectorLeaderboard(const std::vector<TaskRecord>& reco
         first = false;
       } else {
         std::vector<double> common;
-        std::set_intersection(out.thresholds_px.begin(), out.thresholds_px.end(), t.begin(), t.end(),
-                              std::back_inserter(common));
+        std::set_intersection(out.thresholds_px.begin(), out.thresholds_px.end(), t.begin(),
+                              t.end(), std::back_inserter(common));
         out.thresholds_px = common;
       }
     }
@@ -515,8 +526,9 @@ Figure DetectorLeaderboardFigure(const DetectorLeaderboard& board) {
       }
     }
   }
-  std::string note = StrCat("mean over trials; 95% t interval across trials where a detector has >= ",
-                            kMinGroupsForBand, " trials");
+  std::string note = StrCat(
+      "mean over trials; 95% t interval across trials where a detector has >= ", kMinGroupsForBand,
+      " trials");
   if (!few.empty()) note += "; no band for " + Join(few, ", ");
   curve.note = note;
   bars.note = "reference: " + std::string(DetectorReferenceName(board.reference)) + "; metrics " +

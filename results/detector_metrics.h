@@ -117,13 +117,13 @@ struct DetectionSummary {
   int64_t detected = 0;        // of those, not missing (the EPE samples)
   // Present (has_pck) iff with_reference > 0:
   bool has_pck = false;
-  double detected_share = 0;   // detected / with_reference
-  std::vector<double> pck;     // per threshold: #(detected, e < d) / with_reference
-  double auc = 0;              // (1 / with_reference) sum over detected of max(0, 1 - e / D)
+  double detected_share = 0;  // detected / with_reference
+  std::vector<double> pck;    // per threshold: #(detected, e < d) / with_reference
+  double auc = 0;             // (1 / with_reference) sum over detected of max(0, 1 - e / D)
   // Present (has_epe) iff detected > 0:
   bool has_epe = false;
   double epe_mean_px = 0;
-  double epe_median_px = 0;    // QuantileOfSorted(0.5)
+  double epe_median_px = 0;  // QuantileOfSorted(0.5)
   // "142 keypoints with a reference of 168, 130 detected" (for the notes).
   std::string CountsText() const;
 };
@@ -175,28 +175,28 @@ struct LeaderboardValue {
   double mean = 0;
   double lower = 0;  // NaN with fewer than 2 trials
   double upper = 0;
-  int n = 0;         // trials with the metric
+  int n = 0;  // trials with the metric
 };
 
 struct LeaderboardEntry {
-  std::string detector;                 // the records' detector label
-  LeaderboardValue epe_px;              // prefix + "epe_px"
-  LeaderboardValue pck;                 // prefix + "pck_<rank_threshold>px"
+  std::string detector;     // the records' detector label
+  LeaderboardValue epe_px;  // prefix + "epe_px"
+  LeaderboardValue pck;     // prefix + "pck_<rank_threshold>px"
   // PCK at every threshold the records share (x = thresholds_px of the
   // leaderboard), mean and band across trials.
   CurveBand pck_curve;
-  std::vector<std::string> trials;      // trial ids with metrics, record order
-  std::vector<double> trial_epe_px;     // their EPE, same order (drawn when n < kMinGroupsForBand)
+  std::vector<std::string> trials;   // trial ids with metrics, record order
+  std::vector<double> trial_epe_px;  // their EPE, same order (drawn when n < kMinGroupsForBand)
 };
 
 struct DetectorLeaderboard {
   DetectorReference reference = DetectorReference::kGroundTruth;
-  std::string prefix;                   // "det_" or "det_agree_"
-  double rank_threshold_px = 5;         // the PCK of the ranking
-  std::vector<double> thresholds_px;    // PCK thresholds every detector has, increasing
+  std::string prefix;                 // "det_" or "det_agree_"
+  double rank_threshold_px = 5;       // the PCK of the ranking
+  std::vector<double> thresholds_px;  // PCK thresholds every detector has, increasing
   // Ranked: highest PCK@rank_threshold first; ties by lower EPE, then label.
   std::vector<LeaderboardEntry> entries;
-  std::vector<std::string> notes;       // detectors or trials left out and why
+  std::vector<std::string> notes;  // detectors or trials left out and why
 };
 
 // The leaderboard of the records' detector metrics under `reference`: one

@@ -216,6 +216,52 @@ TEST(Recordings, HandbenchRunOnTheFixtureWritesGcMetrics) {
   }
 }
 
+// Recordings have no ground truth: detector metrics are the agreement ones
+// (metrics.detector_metrics: auto), about 0 px on the fixture's exact
+// projections; asking for ground truth gives none, and the notes say why.
+TEST(Recordings, DetectorMetricsAgainstTheOtherCamerasWithoutGroundTruth) {
+  testing::TempDir dir;
+  std::string text = testing::ReadFile(FixtureYaml());
+  const std::string data_path = "  path: .";
+  text.replace(text.find(data_path), data_path.size(), "  path: " + FixtureRoot());
+  const std::string keypoints = "keypoints: keypoints.yaml";
+  text.replace(text.find(keypoints), keypoints.size(),
+               "keypoints: " + FixtureRoot() + "/keypoints.yaml");
+  const auto run = [&](const std::string& experiment, const std::string& out) {
+    testing::WriteFile(dir.File(out + ".yaml"), experiment);
+    std::vector<std::string> args = {"handbench", "run", dir.File(out + ".yaml"), "-o",
+                                     dir.File(out)};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    return RunCli(static_cast<int>(argv.size()), argv.data());
+  };
+  ASSERT_EQ(run(text, "auto"), 0);
+  const ResultFile f = ResultFile::Open(dir.File("auto/results.h5"));
+  for (const std::string& id : f.TaskIds()) {
+    const TaskRecord r = f.ReadTaskRecord(id);
+    SCOPED_TRACE(r.detector + " " + r.method);
+    std::map<std::string, double> m(r.metrics.begin(), r.metrics.end());
+    ASSERT_TRUE(m.count("det_agree_epe_px"));
+    EXPECT_LT(m["det_agree_epe_px"], 1e-6);
+    // Every detection within 2 px: PCK@2 is the detected share (< 1: the
+    // missing detection of c2 in frame 1 has a reference from c0 and c1).
+    EXPECT_DOUBLE_EQ(m["det_agree_pck_2px"], m["det_agree_detected_share"]);
+    EXPECT_LT(m["det_agree_detected_share"], 1);
+    EXPECT_FALSE(m.count("det_epe_px"));
+  }
+  const std::string gt_block = "metrics: {gc_thresholds_px: [1, 5]}";
+  ASSERT_NE(text.find(gt_block), std::string::npos);
+  text.replace(text.find(gt_block), gt_block.size(),
+               "metrics: {gc_thresholds_px: [1, 5], detector_metrics: ground_truth}");
+  ASSERT_EQ(run(text, "truth"), 0);
+  const ResultFile g = ResultFile::Open(dir.File("truth/results.h5"));
+  const TaskRecord r = g.ReadTaskRecord(g.TaskIds().at(0));
+  for (const auto& [name, value] : r.metrics) EXPECT_NE(name.rfind("det_", 0), 0u) << name;
+  EXPECT_THAT(::testing::PrintToString(r.notes),
+              HasSubstr("detector metrics: none (metrics.detector_metrics: ground_truth, and the "
+                        "trial has no ground truth)"));
+}
+
 // --- Rig units and plausibility ----------------------------------------------
 
 // The fixture trial in `dir`/trial1 with its rig's translations in

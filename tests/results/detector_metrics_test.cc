@@ -203,13 +203,15 @@ TEST(DetectorMetrics, BadOptionsAndInputsAreClearErrors) {
   short_input.error_px.pop_back();
   EXPECT_THAT(testing::ErrorOf([&] { ComputeDetectorMetrics(short_input, FourPoints()); }),
               HasSubstr("11 errors"));
-  EXPECT_THAT(testing::ErrorOf([&] { ComputeDetectorMetrics(in, KeypointSet::Builtin("hand_21")); }),
-              HasSubstr("has 21 keypoints, the detections 4"));
+  EXPECT_THAT(
+      testing::ErrorOf([&] { ComputeDetectorMetrics(in, KeypointSet::Builtin("hand_21")); }),
+      HasSubstr("has 21 keypoints, the detections 4"));
   // The experiment's metrics block.
   MetricsOptions m;
   m.pck_thresholds_px = {2, 10, 5};
-  EXPECT_THAT(testing::ErrorOf([&] { m.Check(); }),
-              HasSubstr("MetricsOptions::pck_thresholds_px[2] = 5 <= the threshold before it (10)"));
+  EXPECT_THAT(
+      testing::ErrorOf([&] { m.Check(); }),
+      HasSubstr("MetricsOptions::pck_thresholds_px[2] = 5 <= the threshold before it (10)"));
   m = {};
   m.detector_metrics = "gt";
   EXPECT_THAT(testing::ErrorOf([&] { m.Check(); }),
@@ -280,7 +282,8 @@ Points3D Dlt(const Rig& rig, const Observations2D& obs) {
       if (rows.size() < 2) continue;
       Eigen::MatrixXd A(2 * rows.size(), 4);
       for (size_t k = 0; k < rows.size(); ++k) A.middleRows<2>(2 * k) = rows[k];
-      const Eigen::Vector4d h = Eigen::JacobiSVD<Eigen::MatrixXd>(A, Eigen::ComputeFullV).matrixV().col(3);
+      const Eigen::Vector4d h =
+          Eigen::JacobiSVD<Eigen::MatrixXd>(A, Eigen::ComputeFullV).matrixV().col(3);
       out.at(t, j) = h.head<3>() / h(3);
     }
   return out;
@@ -355,7 +358,8 @@ TaskRecord Record(const std::string& trial, const std::string& det, const std::s
   r.detector = det;
   r.method = method;
   r.status = "ok";
-  r.metrics = {{"gc_10px", 0.5}, {"det_epe_px", epe}, {"det_pck_5px", pck5}, {"det_pck_10px", pck10}};
+  r.metrics = {
+      {"gc_10px", 0.5}, {"det_epe_px", epe}, {"det_pck_5px", pck5}, {"det_pck_10px", pck10}};
   return r;
 }
 
@@ -366,7 +370,8 @@ TEST(DetectorLeaderboard, MeansAndIntervalsAcrossTrialsRanked) {
   const double weak_epe[3] = {6, 8, 10}, strong_epe[3] = {2, 3, 4};
   for (int k = 0; k < 3; ++k)
     for (const char* m : {"a", "b"}) {
-      records.push_back(Record("t" + std::to_string(k), "weak", m, weak_epe[k], 0.2 + 0.1 * k, 0.5));
+      records.push_back(
+          Record("t" + std::to_string(k), "weak", m, weak_epe[k], 0.2 + 0.1 * k, 0.5));
       records.push_back(Record("t" + std::to_string(k), "strong", m, strong_epe[k], 0.7, 0.9));
     }
   TaskRecord failed = Record("t9", "strong", "a", 100, 0, 0);
@@ -391,7 +396,8 @@ TEST(DetectorLeaderboard, MeansAndIntervalsAcrossTrialsRanked) {
   ASSERT_EQ(b.notes.size(), 1u);
   EXPECT_THAT(b.notes[0], HasSubstr("detector blind"));
   // No agreement metrics: an empty agreement leaderboard.
-  const DetectorLeaderboard agree = BuildDetectorLeaderboard(records, DetectorReference::kAgreement);
+  const DetectorLeaderboard agree =
+      BuildDetectorLeaderboard(records, DetectorReference::kAgreement);
   EXPECT_TRUE(agree.entries.empty());
   EXPECT_TRUE(agree.notes.empty());
 
@@ -409,7 +415,8 @@ TEST(DetectorLeaderboard, MeansAndIntervalsAcrossTrialsRanked) {
   // difference between two drawings in one process (a fresh process writes
   // the same file; ReportCommand.DetectorLeaderboardIsWrittenAndIdenticalTwice).
   const std::regex surface("surface[0-9]+");
-  const std::string a = std::regex_replace(testing::ReadFile(dir.File("a.svg")), surface, "surface");
+  const std::string a =
+      std::regex_replace(testing::ReadFile(dir.File("a.svg")), surface, "surface");
   EXPECT_EQ(a, std::regex_replace(testing::ReadFile(dir.File("b.svg")), surface, "surface"));
   EXPECT_THAT(a, HasSubstr(">1. strong: PCK@5 0.700, EPE 3.00 px</text>"));
   EXPECT_THAT(testing::ErrorOf([] { DetectorLeaderboardFigure(DetectorLeaderboard{}); }),
