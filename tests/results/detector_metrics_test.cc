@@ -217,6 +217,11 @@ TEST(DetectorMetrics, BadOptionsAndInputsAreClearErrors) {
   EXPECT_THAT(testing::ErrorOf([&] { m.Check(); }),
               HasSubstr("MetricsOptions::detector_metrics = 'gt'"));
   m = {};
+  m.pck_thresholds_px = {5,
+                         std::numeric_limits<double>::infinity()};  // passes the field rule (> 0)
+  EXPECT_THAT(testing::ErrorOf([&] { m.Check(); }),
+              HasSubstr("MetricsOptions::pck_thresholds_px[1] = inf. Violated constraint: finite"));
+  m = {};
   m.pck_auc_max_px = 0;
   EXPECT_THAT(testing::ErrorOf([&] { m.Check(); }), HasSubstr("pck_auc_max_px = 0"));
   m = {};
