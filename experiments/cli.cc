@@ -198,9 +198,13 @@ void AddReportCommand(CLI::App& app, Action* action) {
       "report", "Table II (Markdown, LaTeX, CSV), figures (PNG, SVG) and overlays from a results file");
   cmd->add_option("RESULTS", *results, "combined results file (OUT/results.h5 of handbench run)")->required();
   cmd->add_option("-o,--out", o->out_dir, "output directory (docs/reports.md)")->required();
-  cmd->add_option("--baseline", o->baseline, "baseline method (default: the config's compare.baseline)");
+  cmd->add_option("--factor", o->factor,
+                  "compared factor: method, detector or a sweep axis path (default: compare.factor)");
+  cmd->add_option("--baseline", o->baseline, "baseline level of the factor (default: the config's compare.baseline)");
   cmd->add_option("--tests", o->tests, "paired tests: paired_t, wilcoxon, bootstrap (default: compare.tests)");
-  cmd->add_flag("--tables-only", *tables_only, "write only table2.md, table2.tex and table2.csv");
+  cmd->add_option("--correction", o->correction, "holm or none (default: compare.correction)");
+  cmd->add_option("--metrics", o->metrics, "metric columns by task metric name (default: compare.metrics)");
+  cmd->add_flag("--tables-only", *tables_only, "write only the table (Markdown, LaTeX, CSV)");
   cmd->add_option("--angles-trial", o->angles_trial, "trial of the joint-angle figure (default: the first)");
   cmd->add_option("--angles-detector", o->angles_detector, "detector of the joint-angle figure (default: the first)");
   cmd->add_option("--joints", o->joints, "joints of the joint-angle figure")->capture_default_str();

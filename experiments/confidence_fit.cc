@@ -376,11 +376,11 @@ std::vector<std::string> WriteConfidenceFit(const ConfidenceFitResult& r,
               " vs synthetic " + r.synthetic_detector;
   Panel abs, rel;
   abs.title = "error / view size (solid: median, dashed: 90th percentile)";
-  abs.x_axis = {"confidence (bin median)", 0.0, 1.0};
-  abs.y_axis = {"agreement error (% of view size)", 0.0, std::nullopt};
+  abs.x_axis = {"confidence (bin median)", 0.0, 1.0, std::nullopt};
+  abs.y_axis = {"agreement error (% of view size)", 0.0, std::nullopt, std::nullopt};
   rel.title = "relative to each side's overall median (what the fit matches)";
-  rel.x_axis = {"confidence (bin median)", 0.0, 1.0};
-  rel.y_axis = {"error / overall median", 0.0, std::nullopt};
+  rel.x_axis = {"confidence (bin median)", 0.0, 1.0, std::nullopt};
+  rel.y_axis = {"error / overall median", 0.0, std::nullopt, std::nullopt};
   const std::string labels[3] = {
       "real (" + r.real_detector + ")", "synthetic, old defaults",
       "synthetic, fitted"};

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "experiments/yaml_config.h"
+#include "results/report.h"  // MetricColumn: compare.metrics
 
 namespace hb {
 
@@ -168,10 +169,22 @@ void DataOptions::Check() const {
 const OptionFields<CompareOptions>& CompareOptions::Fields() {
   static const auto* f =
       &(*new OptionFields<CompareOptions>("CompareOptions"))
+           .Add("factor", &CompareOptions::factor, "",
+                "what is compared: method (Table II: rows = detectors), detector (rows = methods) or a "
+                "sweep axis path (its values; rows = detector / method); pairs on trials with every other "
+                "factor held equal")
            .Add("baseline", &CompareOptions::baseline, "",
-                "method the others are compared against (\"\" = no comparison)")
+                "the level of the factor the others are compared against: a method or detector name or "
+                "a value of the swept path (\"\" = no comparison)")
            .Add("tests", &CompareOptions::tests, "", "paired tests to run",
-                Rule::OneOf({"paired_t", "wilcoxon", "bootstrap"}));
+                Rule::OneOf({"paired_t", "wilcoxon", "bootstrap"}))
+           .Add("correction", &CompareOptions::correction, "",
+                "multiple-comparison correction of the table's p-values: holm (one family per test and "
+                "table, the uncorrected p beside it) or none",
+                Rule::OneOf({"holm", "none"}))
+           .Add("metrics", &CompareOptions::metrics, "",
+                "metric columns by task metric name ([] = pixel_mpjpe_mm, the GC at 10 px and, with "
+                "ground truth, true_mpjpe_hand_mm; docs/reports.md)");
   return *f;
 }
 
@@ -399,12 +412,22 @@ ExperimentSpec ParseOne(const ConfigNode& root, const Plugins& plugins, bool wit
   spec.methods = ParsePlugins(root, "methods", plugins.methods);
   spec.metrics = ParseOptions<MetricsOptions>(root.Find("metrics"));
   spec.compare = ParseOptions<CompareOptions>(root.Find("compare"));
-  if (!spec.compare.baseline.empty()) {
+  const std::string compare_where = root.Find("compare") ? root.Find("compare")->Where() : spec.file;
+  for (const std::string& m : spec.compare.metrics) {
+    try {
+      MetricColumn(m);
+    } catch (const Error& e) {
+      HB_THROW(compare_where, ": compare.metrics: ", e.what());
+    }
+  }
+  const bool plugin_factor = spec.compare.factor == "method" || spec.compare.factor == "detector";
+  if (!spec.compare.baseline.empty() && plugin_factor) {
+    const bool by_method = spec.compare.factor == "method";
     std::vector<std::string> names;
-    for (const PluginEntry& m : spec.methods) names.push_back(m.name);
+    for (const PluginEntry& m : by_method ? spec.methods : spec.detectors) names.push_back(m.name);
     if (std::find(names.begin(), names.end(), spec.compare.baseline) == names.end())
-      HB_THROW(root.Find("compare")->Where(), ": compare.baseline '", spec.compare.baseline,
-               "' is not one of the experiment's methods: ", Join(names, ", "));
+      HB_THROW(compare_where, ": compare.baseline '", spec.compare.baseline, "' is not one of the experiment's ",
+               by_method ? "methods" : "detectors", " (compare.factor: ", spec.compare.factor, "): ", Join(names, ", "));
   }
   if (with_sweep) {
     if (const ConfigNode* s = root.Find("sweep")) {
@@ -422,6 +445,22 @@ ExperimentSpec ParseOne(const ConfigNode& root, const Plugins& plugins, bool wit
         Resolve(&probe, axis);  // the path must exist
         spec.sweep.push_back(std::move(axis));
       }
+    }
+    if (!plugin_factor) {
+      // A sweep axis as the factor: its values are the levels.
+      const auto axis = std::find_if(spec.sweep.begin(), spec.sweep.end(),
+                                     [&](const SweepAxis& a) { return a.path == spec.compare.factor; });
+      std::vector<std::string> paths = {"method", "detector"};
+      for (const SweepAxis& a : spec.sweep) paths.push_back(a.path);
+      if (axis == spec.sweep.end())
+        HB_THROW(compare_where, ": compare.factor '", spec.compare.factor,
+                 "' is neither method, detector nor a sweep axis of the experiment. Allowed: ", Join(paths, ", "));
+      std::vector<std::string> values;
+      for (const ConfigNode& v : axis->values) values.push_back(ScalarText(v));
+      if (!spec.compare.baseline.empty() &&
+          std::find(values.begin(), values.end(), spec.compare.baseline) == values.end())
+        HB_THROW(compare_where, ": compare.baseline '", spec.compare.baseline, "' is not a value of the sweep axis ",
+                 axis->path, ": ", Join(values, ", "));
     }
   }
   return spec;

@@ -65,8 +65,12 @@ struct DataOptions {
 ConfigNode DataConfig(const DataOptions& d);
 
 struct CompareOptions {
-  std::string baseline;             // method name the others are compared against ("" = none)
+  // method, detector, or a sweep axis path (results/report.h Table2Options).
+  std::string factor = "method";
+  std::string baseline;             // level of the factor the others are compared against ("" = none)
   std::vector<std::string> tests = {"paired_t"};  // paired_t, wilcoxon, bootstrap
+  std::string correction = "holm";  // holm or none
+  std::vector<std::string> metrics; // metric columns ([] = the Table II defaults)
   void Check() const;
   static const OptionFields<CompareOptions>& Fields();
 };

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "core/error.h"
 #include "experiments/experiment.h"
@@ -37,8 +39,11 @@ namespace {
 // written without a config still reports with options given explicitly).
 struct RecordedConfig {
   ConfigNode root;
+  std::string factor = "method";
   std::string baseline;
   std::vector<std::string> tests;
+  std::string correction = "holm";
+  std::vector<std::string> metrics;
   std::vector<std::string> methods;
   std::vector<std::string> detectors;
   double confidence_threshold = 0.5;
@@ -63,6 +68,13 @@ RecordedConfig ReadRecordedConfig(const ResultFile& file) {
   if (!c.root.IsMap()) return c;
   if (const ConfigNode* cmp = c.root.Find("compare"); cmp != nullptr && cmp->IsMap()) {
     if (const ConfigNode* b = cmp->Find("baseline"); b != nullptr && b->IsScalar()) c.baseline = b->scalar();
+    if (const ConfigNode* f = cmp->Find("factor"); f != nullptr && f->IsScalar()) c.factor = f->scalar();
+    if (const ConfigNode* k = cmp->Find("correction"); k != nullptr && k->IsScalar()) c.correction = k->scalar();
+    if (const ConfigNode* m = cmp->Find("metrics"); m != nullptr && m->IsSequence()) {
+      for (const ConfigNode& item : m->items()) {
+        if (item.IsScalar()) c.metrics.push_back(item.scalar());
+      }
+    }
     if (const ConfigNode* t = cmp->Find("tests"); t != nullptr && t->IsSequence()) {
       for (const ConfigNode& item : t->items()) {
         if (item.IsScalar()) c.tests.push_back(item.scalar());
@@ -110,21 +122,65 @@ void MakeDir(const std::string& dir) {
   if (ec || !fs::is_directory(dir)) HB_THROW(dir, ": cannot create the output directory: ", ec.message());
 }
 
-// Methods in report order: baseline, compared ones, then the rest.
-std::vector<std::string> MethodOrder(const std::vector<TaskRecord>& records, const Table2& table) {
-  std::vector<std::string> order = {table.baseline};
-  for (const std::string& m : table.others) order.push_back(m);
-  for (const TaskRecord& r : records) {
-    if (std::find(order.begin(), order.end(), r.method) == order.end()) order.push_back(r.method);
+// The table files' stem: "table2" for the method table (Table II), else
+// "comparison_<factor>" ("comparison_detector", "comparison_data_anatomy_variation").
+std::string TableStem(const std::string& factor) {
+  if (factor == "method") return "table2";
+  std::string key;
+  for (char ch : factor) {
+    if (std::isalnum(static_cast<unsigned char>(ch))) key += ch;
+    else if (!key.empty() && key.back() != '_') key += '_';
   }
+  return "comparison_" + key;
+}
+
+// Methods in report order: for a method table the baseline, the compared
+// ones, then the rest; otherwise the experiment's order, then the rest.
+std::vector<std::string> MethodOrder(const std::vector<TaskRecord>& records, const Table2& table,
+                                     const RecordedConfig& config) {
+  std::vector<std::string> order;
+  if (table.factor == "method") {
+    order.push_back(table.baseline);
+    for (const std::string& m : table.others) order.push_back(m);
+  }
+  std::vector<std::string> seen;
+  for (const TaskRecord& r : records)
+    if (std::find(seen.begin(), seen.end(), r.method) == seen.end()) seen.push_back(r.method);
+  for (const std::string& m : config.methods)
+    if (std::find(seen.begin(), seen.end(), m) != seen.end() && std::find(order.begin(), order.end(), m) == order.end())
+      order.push_back(m);
+  for (const std::string& m : seen)
+    if (std::find(order.begin(), order.end(), m) == order.end()) order.push_back(m);
   return order;
+}
+
+// Detector labels in report order: by sweep point, then the experiment's
+// detector order, then by name.
+std::vector<std::string> DetectorLabels(const std::vector<TaskRecord>& records, const RecordedConfig& config) {
+  std::map<std::string, int> point;
+  for (const TaskRecord& r : records) point.emplace(r.detector, r.sweep_point);
+  auto rank = [&config](const std::string& label) {
+    const std::string base = label.substr(0, label.find('@'));
+    const auto it = std::find(config.detectors.begin(), config.detectors.end(), base);
+    return static_cast<size_t>(it - config.detectors.begin());
+  };
+  std::vector<std::string> labels;
+  for (const auto& [label, p] : point) labels.push_back(label);
+  std::stable_sort(labels.begin(), labels.end(), [&](const std::string& a, const std::string& b) {
+    return std::make_tuple(point[a], rank(a), a) < std::make_tuple(point[b], rank(b), b);
+  });
+  return labels;
 }
 
 Table2Options MakeTableOptions(const RecordedConfig& config, const ReportOptions& options,
                                const std::vector<TaskRecord>& records) {
   Table2Options t;
   t.gc_metric = ChooseGcMetric(records);
-  t.baseline = options.baseline.empty() ? config.baseline : options.baseline;
+  t.factor = options.factor.empty() ? config.factor : options.factor;
+  // The recorded baseline belongs to the recorded factor.
+  t.baseline = !options.baseline.empty() ? options.baseline : t.factor == config.factor ? config.baseline : "";
+  t.correction = options.correction.empty() ? config.correction : options.correction;
+  t.metrics = options.metrics.empty() ? config.metrics : options.metrics;
   t.tests = options.tests.empty() ? config.tests : options.tests;
   if (options.tests.empty() && config.baseline.empty() && config.tests.empty()) t.tests = {"paired_t"};
   t.method_order = config.methods;
@@ -138,6 +194,8 @@ struct Context {
   RecordedConfig config;
   std::vector<TaskRecord> records;
   Table2 table;
+  std::vector<std::string> methods;    // MethodOrder
+  std::vector<std::string> detectors;  // DetectorLabels
 };
 
 Context Load(const std::string& results_path, const ReportOptions& options) {
@@ -148,6 +206,8 @@ Context Load(const std::string& results_path, const ReportOptions& options) {
   ctx.records = ReadTaskRecords(*ctx.file);
   const Table2Options table_options = MakeTableOptions(ctx.config, options, ctx.records);
   ctx.table = BuildTable2(ctx.records, table_options, fs::path(results_path).filename().string());
+  ctx.methods = MethodOrder(ctx.records, ctx.table, ctx.config);
+  ctx.detectors = DetectorLabels(ctx.records, ctx.config);
   if (table_options.gc_metric != "gc_10px")
     ctx.table.notes.push_back("GC column: the tasks have no GC at 10 px (metrics.gc_thresholds_px), so it is " +
                               table_options.gc_metric + ", the largest threshold they have");
@@ -155,10 +215,11 @@ Context Load(const std::string& results_path, const ReportOptions& options) {
 }
 
 void WriteTables(const Context& ctx, const std::string& dir, ReportSummary* summary) {
-  WriteText(dir + "/table2.md", Table2Markdown(ctx.table));
-  WriteText(dir + "/table2.tex", Table2Latex(ctx.table));
-  WriteText(dir + "/table2.csv", Table2Csv(ctx.table));
-  for (const char* f : {"table2.md", "table2.tex", "table2.csv"}) summary->files.push_back(f);
+  const std::string stem = TableStem(ctx.table.factor);
+  WriteText(dir + "/" + stem + ".md", Table2Markdown(ctx.table));
+  WriteText(dir + "/" + stem + ".tex", Table2Latex(ctx.table));
+  WriteText(dir + "/" + stem + ".csv", Table2Csv(ctx.table));
+  for (const char* ext : {".md", ".tex", ".csv"}) summary->files.push_back(stem + ext);
 }
 
 std::string UnitOfName(const std::string& name) {
@@ -171,14 +232,80 @@ std::string UnitOfName(const std::string& name) {
   return "";
 }
 
+// Per metric of the table: the per-trial paired differences of each row
+// (x = row number, the trials spread over +-0.25 in trial order), their mean
+// and 95% t CI, one panel per compared level.
+void WritePairedDifferenceFigures(const Context& ctx, const std::string& dir, ReportSummary* summary) {
+  const Table2& t = ctx.table;
+  for (size_t m = 0; m < t.metrics.size(); ++m) {
+    const std::vector<PairedDifferenceGroup> groups = TablePairedDifferences(t, m);
+    Figure fig;
+    fig.columns = static_cast<int>(std::min<size_t>(t.others.size(), 3));
+    fig.width_px = std::max(760, 430 * fig.columns);
+    fig.height_px = 470;
+    fig.title = "Paired differences per trial: " + t.metrics[m].header;
+    bool small_n = false;
+    std::vector<std::string> row_names;
+    bool any = false;
+    for (size_t k = 0; k < t.others.size(); ++k) {
+      Panel p;
+      p.title = t.others[k] + " − " + t.baseline;
+      p.x_axis.label = t.row_noun + " row (numbered in the note)";
+      const std::string unit = t.metrics[m].kind == "fraction" ? "" : " (" + t.metrics[m].kind + ")";
+      p.y_axis.label = "Δ " + t.metrics[m].header.substr(0, t.metrics[m].header.find(" (")) + unit;
+      Series trials{"per trial", {}, {}, {}, {}, PaletteColor(0), 1, false, false};
+      Series means{"mean, 95% t CI", {}, {}, {}, {}, PaletteColor(1), 2.5, false, false};
+      int row = 0;
+      for (const PairedDifferenceGroup& g : groups) {
+        if (g.other != t.others[k]) continue;
+        ++row;
+        if (k == 0) row_names.push_back(StrCat(row, " = ", g.row));
+        const size_t n = g.differences.size();
+        for (size_t i = 0; i < n; ++i) {
+          const double offset = n < 2 ? 0 : -0.25 + 0.5 * static_cast<double>(i) / static_cast<double>(n - 1);
+          trials.x.insert(trials.x.end(), {row + offset, NAN});
+          trials.y.insert(trials.y.end(), {g.differences[i], NAN});
+          any = true;
+        }
+        if (g.mean) {
+          means.x.insert(means.x.end(), {static_cast<double>(row), NAN});
+          means.y.insert(means.y.end(), {*g.mean, NAN});
+        }
+        if (g.differences.size() < static_cast<size_t>(kMinGroupsForBand)) small_n = small_n || g.mean.has_value();
+        if (g.lower && g.upper && g.differences.size() >= static_cast<size_t>(kMinGroupsForBand)) {
+          means.x.insert(means.x.end(), {static_cast<double>(row), static_cast<double>(row), NAN});
+          means.y.insert(means.y.end(), {*g.lower, *g.upper, NAN});
+        }
+      }
+      p.x_axis.min = 0.5;
+      p.x_axis.max = row + 0.5;
+      p.x_axis.tick_step = 1;
+      Series zero{"", {0.5, row + 0.5}, {0, 0}, {}, {}, Color{0.5, 0.5, 0.5}, 1, true, false};
+      p.series = {zero, trials, means};
+      p.legend = "upper right";
+      fig.panels.push_back(std::move(p));
+    }
+    for (Panel& p : fig.panels) {
+      p.note = "rows: " + Join(row_names, "; ") +
+               (small_n ? StrCat("; no CI where n < ", kMinGroupsForBand, " trials") : "");
+    }
+    if (!any) {
+      summary->notes.push_back(StrCat("paired differences of ", t.metrics[m].header, ": no paired trial: no figure"));
+      continue;
+    }
+    const std::string stem = "figures/paired_differences_" + SafeName(t.metrics[m].name);
+    WriteFigure(fig, dir + "/" + stem);
+    summary->files.push_back(stem + ".png");
+    summary->files.push_back(stem + ".svg");
+  }
+}
+
 // Fig. 5: the GC curve per method, one figure per detector.
 void WriteGcFigures(const Context& ctx, const std::string& dir, ReportSummary* summary) {
   const std::vector<GcCurveSummary> curves = GcCurvesAcrossSubjects(ctx.records);
-  const std::vector<std::string> methods = MethodOrder(ctx.records, ctx.table);
+  const std::vector<std::string>& methods = ctx.methods;
   const std::string lambda = FormatDouble(ctx.config.confidence_threshold);
-  for (const Table2Row& row : ctx.table.rows) {
-    if (row.is_average) continue;
-    const std::string& det = row.detector;
+  for (const std::string& det : ctx.detectors) {
     const Figure fig = GcCurveFigure(curves, det, methods, lambda);
     if (fig.panels.front().series.empty()) {
       summary->notes.push_back("GC curve of " + det + ": no task has a GC curve (all failed?): no figure");
@@ -205,7 +332,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
   }
   const std::vector<std::string> dets = ctx.file->Detectors(trial_id);
   std::string det = options.angles_detector;
-  if (det.empty() && !ctx.table.rows.empty()) det = ctx.table.rows.front().detector;
+  if (det.empty() && !ctx.detectors.empty()) det = ctx.detectors.front();
   if (std::find(dets.begin(), dets.end(), det) == dets.end()) {
     if (!options.angles_detector.empty() || dets.empty()) {
       HB_THROW(ctx.path, ": --angles-detector: ", UnknownNameMessage("detector", det, dets));
@@ -229,7 +356,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
   std::vector<Reconstruction> recs;
   std::vector<std::string> rec_methods;
   std::vector<std::string> method_names = ctx.file->Methods(trial_id, det);
-  const std::vector<std::string> order = MethodOrder(ctx.records, ctx.table);
+  const std::vector<std::string>& order = ctx.methods;
   std::stable_sort(method_names.begin(), method_names.end(), [&](const std::string& a, const std::string& b) {
     return std::find(order.begin(), order.end(), a) < std::find(order.begin(), order.end(), b);
   });
@@ -338,7 +465,7 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
   fig.columns = static_cast<int>(metrics.size());
   fig.width_px = 430 * fig.columns;
   fig.height_px = 470;
-  const std::vector<std::string> order = MethodOrder(ctx.records, ctx.table);
+  const std::vector<std::string>& order = ctx.methods;
   std::string axis;
   for (const auto& [metric, label] : metrics) {
     std::vector<SweepSeries> series = SweepCurves(ctx.records, metric);
@@ -549,7 +676,7 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
   }
   const std::vector<std::string> dets = ctx.file->Detectors(trial_id);
   std::string det = options.overlay_detector;
-  if (det.empty() && !ctx.table.rows.empty()) det = ctx.table.rows.front().detector;
+  if (det.empty() && !ctx.detectors.empty()) det = ctx.detectors.front();
   if (std::find(dets.begin(), dets.end(), det) == dets.end()) {
     if (!options.overlay_detector.empty() || dets.empty()) {
       HB_THROW(ctx.path, ": --overlay-detector: ", UnknownNameMessage("detector", det, dets));
@@ -557,7 +684,10 @@ void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::
     det = dets.front();
   }
   const std::vector<std::string> methods = ctx.file->Methods(trial_id, det);
-  std::string method = options.overlay_method.empty() ? ctx.table.others.front() : options.overlay_method;
+  // The first compared method of a method table; else the experiment's last method.
+  std::string method = !options.overlay_method.empty()  ? options.overlay_method
+                       : ctx.table.factor == "method" ? ctx.table.others.front()
+                                                      : ctx.methods.back();
   if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
     if (!options.overlay_method.empty() || methods.empty()) {
       HB_THROW(ctx.path, ": --overlay-method: no reconstruction of trial ", trial_id, ", detector ", det, ": ",
@@ -764,6 +894,14 @@ std::string Describe(const std::string& file) {
   if (file == "table2.md") return "Table II, Markdown";
   if (file == "table2.tex") return "Table II, LaTeX (booktabs)";
   if (file == "table2.csv") return "Table II, CSV (full precision, one line per row and method pair)";
+  if (file.rfind("comparison_", 0) == 0) {
+    const std::string ext = file.substr(file.rfind('.'));
+    if (ext == ".md") return "comparison table, Markdown";
+    if (ext == ".tex") return "comparison table, LaTeX (booktabs)";
+    if (ext == ".csv") return "comparison table, CSV (full precision, one line per row and compared pair)";
+  }
+  if (file.rfind("figures/paired_differences_", 0) == 0)
+    return "per-trial paired differences against the baseline with the mean and its 95% t CI";
   if (file.rfind("figures/gc_curve_", 0) == 0) return "GC curve per method with a 95% CI across subjects (Fig. 5)";
   if (file.rfind("figures/joint_angles_", 0) == 0) return "joint angles over time (Fig. 4)";
   if (file.rfind("figures/error_vs_sweep", 0) == 0) return "metrics against the swept detector setting";
@@ -775,8 +913,8 @@ std::string Describe(const std::string& file) {
 void WriteIndex(const Context& ctx, const std::string& dir, const std::string& name,
                 const ReportSummary& summary) {
   std::string text = "# Report of " + fs::path(ctx.path).filename().string() + "\n\n";
-  text += StrCat("Written by `handbench report` (docs/reports.md). Comparison: ", Join(ctx.table.others, ", "),
-                 " against the baseline ", ctx.table.baseline, "; tests: ",
+  text += StrCat("Written by `handbench report` (docs/reports.md). Comparison of ", ctx.table.level_noun, "s: ",
+                 Join(ctx.table.others, ", "), " against the baseline ", ctx.table.baseline, "; tests: ",
                  ctx.table.tests.empty() ? "none" : Join(ctx.table.tests, ", "), ".\n\n## Files\n\n");
   for (const std::string& f : summary.files) text += "- `" + f + "`: " + Describe(f) + "\n";
   text += "- `" + name + "`: this index\n";
@@ -962,6 +1100,7 @@ ReportSummary WriteReport(const std::string& results_path, const ReportOptions& 
   MakeDir(dir + "/figures");
   ReportSummary summary;
   WriteTables(ctx, dir, &summary);
+  WritePairedDifferenceFigures(ctx, dir, &summary);
   WriteGcFigures(ctx, dir, &summary);
   WriteJointAngleFigure(ctx, options, dir, &summary);
   WriteSweepFigure(ctx, dir, &summary);

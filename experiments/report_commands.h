@@ -25,8 +25,15 @@ namespace hb {
 
 struct ReportOptions {
   std::string out_dir;               // created if missing
-  std::string baseline;              // "" = the config's compare.baseline
-  std::vector<std::string> tests;    // empty = the config's compare.tests
+  // The comparison; "" / empty = the config's compare block. The table is
+  // table2.{md,tex,csv} for the factor "method", else
+  // comparison_<factor>.{md,tex,csv}. A factor other than the recorded one
+  // needs its own baseline.
+  std::string factor;                // method, detector or a sweep axis path
+  std::string baseline;              // a level of the factor
+  std::vector<std::string> tests;    // paired_t, wilcoxon, bootstrap
+  std::string correction;            // holm or none
+  std::vector<std::string> metrics;  // task metric names (results/report.h MetricColumn)
   // Joint-angle figure (paper Fig. 4): trial ("" = the first trial id),
   // detector ("" = the first detector label) and joints (coordinate names).
   std::string angles_trial;

@@ -187,6 +187,15 @@ void AxisRange(const Axis& axis, double data_lo, double data_hi, double* lo, dou
                std::vector<double>* ticks) {
   const double a = axis.min ? *axis.min : data_lo;
   const double b = axis.max ? *axis.max : data_hi;
+  if (axis.tick_step && *axis.tick_step > 0) {
+    // Multiples of the step inside the range; the range itself as given.
+    *lo = a;
+    *hi = std::max(a, b) > a ? std::max(a, b) : a + *axis.tick_step;
+    ticks->clear();
+    const double step = *axis.tick_step;
+    for (double k = std::ceil(*lo / step - 1e-9); k * step <= *hi + 1e-9 * step; k += 1) ticks->push_back(k * step);
+    return;
+  }
   std::vector<double> t = NiceTicks(a, std::max(a, b));
   *lo = axis.min ? *axis.min : t.front();
   *hi = axis.max ? *axis.max : t.back();
@@ -417,6 +426,9 @@ void Figure::Check() const {
     for (const Axis* a : {&panel.x_axis, &panel.y_axis}) {
       if (a->min && a->max && !(*a->min < *a->max)) {
         HB_THROW(where, ": axis '", a->label, "' has min ", *a->min, " >= max ", *a->max);
+      }
+      if (a->tick_step && !(*a->tick_step > 0 && std::isfinite(*a->tick_step))) {
+        HB_THROW(where, ": axis '", a->label, "' has tick_step ", *a->tick_step, "; must be > 0");
       }
     }
     for (const Series& s : panel.series) {

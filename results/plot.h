@@ -53,6 +53,9 @@ struct Axis {
   std::string label;
   std::optional<double> min;
   std::optional<double> max;
+  // Tick step: ticks at the multiples of it inside the range, instead of the
+  // "nice" ones (e.g. 1 for numbered categories); unset = NiceTicks.
+  std::optional<double> tick_step;
 };
 
 struct Panel {

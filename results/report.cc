@@ -169,6 +169,10 @@ void Table2Options::Check() const {
       HB_THROW(UnknownNameMessage("compare test", t, {std::begin(kKnownTests), std::end(kKnownTests)}));
     }
   }
+  if (correction != "holm" && correction != "none")
+    HB_THROW(UnknownNameMessage("compare correction", correction, {"holm", "none"}));
+  if (factor.empty()) HB_THROW("compare factor is empty: method, detector or a sweep axis path");
+  for (const std::string& m : metrics) MetricColumn(m);
   statistics.t_test.Check();
   statistics.wilcoxon.Check();
   statistics.bootstrap.Check();
@@ -267,17 +271,18 @@ std::vector<std::string> ObservabilityNotes(const std::vector<TaskRecord>& recor
 namespace {
 
 // The p-value of a cell for the table's first p-valued test (paired_t, then
-// wilcoxon, in the order configured); nullopt when none is configured or
-// the test gave none.
-std::optional<double> FirstPValue(const MetricCell& c, const std::vector<std::string>& tests) {
-  for (const std::string& t : tests) {
-    if (t == "paired_t" && c.t_test) return c.t_test->p_value;
-    if (t == "wilcoxon" && c.wilcoxon) return c.wilcoxon->p_value;
+// wilcoxon, in the order configured), Holm-adjusted when the table is;
+// nullopt when none is configured or the test gave none.
+std::optional<double> FirstPValue(const MetricCell& c, const Table2& table) {
+  const bool holm = table.correction == "holm";
+  for (const std::string& t : table.tests) {
+    if (t == "paired_t" && c.t_test) return holm ? c.t_test_p_holm : c.t_test->p_value;
+    if (t == "wilcoxon" && c.wilcoxon) return holm ? c.wilcoxon_p_holm : c.wilcoxon->p_value;
   }
   return std::nullopt;
 }
 
-// One sentence per compared method: in how many detector rows it is better
+// One sentence per compared level: in how many rows it is better
 // than the baseline on each metric (lower mm, higher fraction), in how many
 // of those significantly (p < 0.05, the first p-valued test), and, with
 // ground truth, in how many rows the pixel-derived MPJPE and the true MPJPE
@@ -312,7 +317,7 @@ std::vector<std::string> DirectionNotes(const Table2& table, const Table2Options
         const bool is_better = higher_better ? *c.delta > 0 : *c.delta < 0;
         if (!is_better) continue;
         ++better;
-        const std::optional<double> pv = FirstPValue(c, table.tests);
+        const std::optional<double> pv = FirstPValue(c, table);
         if (pv && *pv < 0.05) ++significant;
       }
       std::string part = StrCat(higher_better ? "higher " : "lower ", table.metrics[m].header,
@@ -321,8 +326,8 @@ std::vector<std::string> DirectionNotes(const Table2& table, const Table2Options
       parts.push_back(part);
     }
     std::string text = StrCat("Direction, ", table.others[p], " vs ", table.baseline, " over ",
-                              rows.size(), " detector row(s): ", Join(parts, "; "));
-    if (!test_name.empty()) text += StrCat(" (", test_name, ")");
+                              rows.size(), " ", table.row_noun, " row(s): ", Join(parts, "; "));
+    if (!test_name.empty()) text += StrCat(" (", test_name, table.correction == "holm" ? ", Holm" : "", ")");
     if (mpjpe >= 0 && truth >= 0) {
       int agree = 0, both = 0;
       for (const Table2Row* row : rows) {
@@ -332,7 +337,7 @@ std::vector<std::string> DirectionNotes(const Table2& table, const Table2Options
         ++both;
         if ((*a.delta < 0) == (*b.delta < 0)) ++agree;
       }
-      text += StrCat("; the pixel-derived MPJPE and the true 3D error prefer the same method in ",
+      text += StrCat("; the pixel-derived MPJPE and the true 3D error prefer the same ", table.level_noun, " in ",
                      agree, " of ", both, " row(s)");
     }
     notes.push_back(text + ".");
@@ -340,101 +345,307 @@ std::vector<std::string> DirectionNotes(const Table2& table, const Table2Options
   return notes;
 }
 
+// Holm-adjusts every paired t and every Wilcoxon p-value of the table, one
+// family per test (rows, Average included, levels and metrics); returns the
+// note that says so ("" when the table has no p-value).
+std::string HolmAdjustTable(Table2* table) {
+  std::vector<std::string> parts;
+  for (const std::string test : {"paired_t", "wilcoxon"}) {
+    std::vector<std::optional<double>*> targets;
+    std::vector<double> p;
+    for (Table2Row& row : table->rows)
+      for (PairCell& pc : row.pairs)
+        for (MetricCell& c : pc.metrics) {
+          std::optional<double> value;
+          if (test == "paired_t" && c.t_test && c.t_test->ok()) value = c.t_test->p_value;
+          if (test == "wilcoxon" && c.wilcoxon && c.wilcoxon->ok()) value = c.wilcoxon->p_value;
+          if (!value) continue;
+          p.push_back(*value);
+          targets.push_back(test == "paired_t" ? &c.t_test_p_holm : &c.wilcoxon_p_holm);
+        }
+    if (p.empty()) continue;
+    const std::vector<double> adjusted = HolmAdjust(p);
+    for (size_t i = 0; i < p.size(); ++i) *targets[i] = adjusted[i];
+    parts.push_back(StrCat(p.size(), test == "paired_t" ? " paired t" : " Wilcoxon", " p-value(s)"));
+  }
+  if (parts.empty()) return "";
+  return StrCat("p Holm: Holm (1979) step-down adjusted p-values; the family is every p-value of one test "
+                "in this table (", Join(parts, " and "),
+                ": all rows, the Average row included, compared ", table->level_noun,
+                "s and metrics); the uncorrected p is beside each.");
+}
+
 }  // namespace
+
+namespace {
+
+// A sweep label "a=1,b=x" as (path, value) pairs, in axis order; a piece
+// without '=' continues the previous value (a value with a comma).
+std::vector<std::pair<std::string, std::string>> SplitSweepLabel(const std::string& label) {
+  std::vector<std::pair<std::string, std::string>> axes;
+  if (label.empty()) return axes;
+  size_t a = 0;
+  while (a <= label.size()) {
+    size_t b = label.find(',', a);
+    if (b == std::string::npos) b = label.size();
+    const std::string piece = label.substr(a, b - a);
+    const size_t eq = piece.find('=');
+    if (eq == std::string::npos && !axes.empty()) {
+      axes.back().second += "," + piece;
+    } else {
+      axes.emplace_back(piece.substr(0, eq), eq == std::string::npos ? "" : piece.substr(eq + 1));
+    }
+    a = b + 1;
+  }
+  return axes;
+}
+
+// Where a record falls in a table: its level of the compared factor and its
+// row (every other factor).
+struct Placement {
+  std::string level;
+  std::string row_key;    // unique per row
+  std::string row_label;  // Table2Row::label
+  std::string row_sweep;  // Table2Row::sweep_label
+};
+
+class Placer {
+ public:
+  Placer(const std::vector<TaskRecord>& records, const Table2Options& options, const std::string& where)
+      : options_(options) {
+    std::set<std::string> axes;
+    for (const TaskRecord& r : records)
+      for (const auto& [path, value] : SplitSweepLabel(r.sweep_label)) axes.insert(path);
+    if (options.factor != "method" && options.factor != "detector" && !axes.count(options.factor)) {
+      std::vector<std::string> known = {"method", "detector"};
+      for (const std::string& a : axes) known.push_back(a);
+      HB_THROW(where, ": compare factor '", options.factor,
+               "' is neither method, detector nor a sweep axis of the results. Known factors: ",
+               Join(known, ", "));
+    }
+  }
+
+  Placement Place(const TaskRecord& r) const {
+    Placement p;
+    if (options_.factor == "method") {
+      p.level = r.method;
+      p.row_key = p.row_label = r.detector;
+      p.row_sweep = r.sweep_label;
+    } else if (options_.factor == "detector") {
+      p.level = DetectorBase(r.detector);
+      p.row_label = r.sweep_label.empty() ? r.method : StrCat(r.method, "@p", r.sweep_point);
+      p.row_key = p.row_label;
+      p.row_sweep = r.sweep_label;
+    } else {
+      std::vector<std::string> rest;
+      bool found = false;
+      for (const auto& [path, value] : SplitSweepLabel(r.sweep_label)) {
+        if (path == options_.factor) {
+          p.level = value;
+          found = true;
+        } else {
+          rest.push_back(path + "=" + value);
+        }
+      }
+      if (!found) {
+        HB_THROW("compare factor '", options_.factor, "': task ", r.id, " (", r.detector, ", ", r.method,
+                 ", ", r.trial_id, ") has no value of it (sweep label '", r.sweep_label, "')");
+      }
+      p.row_sweep = Join(rest, ",");
+      p.row_label = DetectorBase(r.detector) + " / " + r.method;
+      p.row_key = p.row_label + "|" + p.row_sweep;
+    }
+    return p;
+  }
+
+ private:
+  const Table2Options& options_;
+};
+
+}  // namespace
+
+Table2Metric MetricColumn(const std::string& name) {
+  if (name == "pixel_mpjpe_mm") return {name, "MPJPE (mm)", "mm"};
+  if (name == "true_mpjpe_hand_mm") return {name, "true MPJPE hand (mm)", "mm"};
+  const std::string gc_px = GcThresholdText(name);
+  if (!gc_px.empty()) return {name, "GC q(" + gc_px + ", 0.5)", "fraction"};
+  if (name.rfind("heldout_", 0) == 0 && !GcThresholdText(name.substr(8)).empty())
+    return {name, "held-out GC q(" + GcThresholdText(name.substr(8)) + ", 0.5)", "fraction"};
+  if (name.rfind("gc_", 0) == 0) return {name, "GC " + name, "fraction"};
+  for (const char* higher : {"pck", "auc", "auroc"}) {
+    if (name.find(higher) != std::string::npos) return {name, name, "fraction"};
+  }
+  auto ends = [&name](const std::string& suffix) {
+    return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  for (const auto& [suffix, unit] : std::vector<std::pair<std::string, std::string>>{
+           {"_m_s2", "m/s^2"}, {"_mm", "mm"}, {"_px", "px"}, {"_deg", "deg"}, {"_pct", "%"}, {"_s", "s"}}) {
+    if (ends(suffix)) return {name, name.substr(0, name.size() - suffix.size()) + " (" + unit + ")", unit};
+  }
+  HB_THROW("compare metric '", name,
+           "': cannot tell from its name whether lower or higher is better. Understood: names ending in "
+           "_mm, _px, _deg, _pct, _m_s2 or _s (an error: lower is better), gc_<d>px and heldout_gc_<d>px, "
+           "and names containing pck, auc or auroc (a fraction: higher is better)");
+}
 
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
                    const std::string& source) {
   options.Check();
   const std::string where = source.empty() ? std::string("the results") : source;
+  if (records.empty()) HB_THROW(where, ": no task records (/tasks is empty): nothing to report");
+  const Placer placer(records, options, where);
   Table2 table;
   table.source = source;
   table.tests = options.tests;
+  table.factor = options.factor;
+  table.correction = options.correction;
+  if (options.factor == "method") {
+    table.level_noun = "method";
+    table.row_header = "Detector";
+    table.row_noun = "detector";
+  } else if (options.factor == "detector") {
+    table.level_noun = "detector";
+    table.row_header = "Method";
+    table.row_noun = "method";
+  } else {
+    table.level_noun = "value of " + options.factor;
+    table.row_header = "Detector / method";
+    table.row_noun = "detector / method";
+  }
 
-  // What the file holds.
-  std::set<std::string> method_set;
-  std::map<std::string, int> detector_point;  // label -> sweep point
-  std::map<std::string, std::string> detector_sweep;  // label -> sweep label
+  // What the file holds: the levels, in order.
+  std::vector<Placement> place;
+  place.reserve(records.size());
+  std::set<std::string> level_set;
+  std::map<std::string, int> level_point;  // sweep factor: first sweep point of each value
   std::set<std::string> ok_metrics;
   for (const TaskRecord& r : records) {
-    method_set.insert(r.method);
-    detector_point.emplace(r.detector, r.sweep_point);
-    detector_sweep.emplace(r.detector, r.sweep_label);
+    place.push_back(placer.Place(r));
+    level_set.insert(place.back().level);
+    if (!level_point.count(place.back().level) || r.sweep_point < level_point[place.back().level])
+      level_point[place.back().level] = r.sweep_point;
     if (r.status == "ok") {
       for (const auto& m : r.metrics) ok_metrics.insert(m.first);
     }
   }
-  std::vector<std::string> methods(method_set.begin(), method_set.end());
-  std::stable_sort(methods.begin(), methods.end(), [&](const std::string& a, const std::string& b) {
-    return OrderIndex(options.method_order, a) < OrderIndex(options.method_order, b);
+  std::vector<std::string> levels(level_set.begin(), level_set.end());
+  std::stable_sort(levels.begin(), levels.end(), [&](const std::string& a, const std::string& b) {
+    if (options.factor == "method")
+      return OrderIndex(options.method_order, a) < OrderIndex(options.method_order, b);
+    if (options.factor == "detector")
+      return OrderIndex(options.detector_order, a) < OrderIndex(options.detector_order, b);
+    return level_point[a] < level_point[b];
   });
-  if (records.empty()) HB_THROW(where, ": no task records (/tasks is empty): nothing to report");
   if (options.baseline.empty()) {
-    HB_THROW(where, ": no baseline method to compare against (the experiment's compare.baseline is "
-             "empty; pass one). Known methods: ", Join(methods, ", "));
+    HB_THROW(where, ": no baseline ", table.level_noun,
+             " to compare against (the experiment's compare.baseline is empty; pass one). Known: ",
+             Join(levels, ", "));
   }
-  if (!method_set.count(options.baseline)) {
-    HB_THROW(where, ": compare baseline: ",
-             UnknownNameMessage("method", options.baseline, methods));
+  if (!level_set.count(options.baseline)) {
+    HB_THROW(where, ": compare baseline: ", UnknownNameMessage(table.level_noun, options.baseline, levels));
   }
   table.baseline = options.baseline;
   if (options.others.empty()) {
-    for (const std::string& m : methods) {
+    for (const std::string& m : levels) {
       if (m != options.baseline) table.others.push_back(m);
     }
   } else {
     for (const std::string& m : options.others) {
-      if (!method_set.count(m)) HB_THROW(where, ": compared method: ", UnknownNameMessage("method", m, methods));
+      if (!level_set.count(m))
+        HB_THROW(where, ": compared ", table.level_noun, ": ", UnknownNameMessage(table.level_noun, m, levels));
       if (m != options.baseline) table.others.push_back(m);
     }
   }
   if (table.others.empty()) {
-    HB_THROW(where, ": only the baseline '", options.baseline,
-             "' is in the results: nothing to compare it with. Known methods: ", Join(methods, ", "));
+    HB_THROW(where, ": only the baseline '", options.baseline, "' is in the results: nothing to compare it with. Known ",
+             table.level_noun, "s: ", Join(levels, ", "));
   }
 
   // Metric columns.
   const std::vector<std::string> ok_list(ok_metrics.begin(), ok_metrics.end());
   bool any_ok = false;
   for (const TaskRecord& r : records) any_ok = any_ok || r.status == "ok";
-  for (const std::string& m : {options.mpjpe_metric, options.gc_metric}) {
-    if (any_ok && !ok_metrics.count(m)) {
-      HB_THROW(where, ": no task has the metric '", m, "'. Metrics present: ", Join(ok_list, ", "));
+  if (options.metrics.empty()) {
+    for (const std::string& m : {options.mpjpe_metric, options.gc_metric}) {
+      if (any_ok && !ok_metrics.count(m)) {
+        HB_THROW(where, ": no task has the metric '", m, "'. Metrics present: ", Join(ok_list, ", "));
+      }
+    }
+    table.metrics.push_back({options.mpjpe_metric, "MPJPE (mm)", "mm"});
+    // "gc_5px" -> "GC q(5, 0.5)"; any other name as it is.
+    const std::string gc_px = GcThresholdText(options.gc_metric);
+    const std::string gc_header = gc_px.empty() ? "GC " + options.gc_metric : "GC q(" + gc_px + ", 0.5)";
+    table.metrics.push_back({options.gc_metric, gc_header, "fraction"});
+    if (ok_metrics.count(options.true_mpjpe_metric) > 0) {
+      table.metrics.push_back({options.true_mpjpe_metric, "true MPJPE hand (mm)", "mm"});
+    }
+  } else {
+    for (const std::string& m : options.metrics) {
+      if (any_ok && !ok_metrics.count(m)) {
+        HB_THROW(where, ": compare metric '", m, "': no task has it. Metrics present: ", Join(ok_list, ", "));
+      }
+      table.metrics.push_back(MetricColumn(m));
     }
   }
-  table.metrics.push_back({options.mpjpe_metric, "MPJPE (mm)", "mm"});
-  // "gc_5px" -> "GC q(5, 0.5)"; any other name as it is.
-  const std::string gc_px = GcThresholdText(options.gc_metric);
-  const std::string gc_header = gc_px.empty() ? "GC " + options.gc_metric : "GC q(" + gc_px + ", 0.5)";
-  table.metrics.push_back({options.gc_metric, gc_header, "fraction"});
   table.has_ground_truth = ok_metrics.count(options.true_mpjpe_metric) > 0;
-  if (table.has_ground_truth) {
-    table.metrics.push_back({options.true_mpjpe_metric, "true MPJPE hand (mm)", "mm"});
-  }
 
-  // Records by (detector, method) -> trial.
+  // Records by (row, level) -> trial; the rows in order.
   std::map<std::pair<std::string, std::string>, std::map<std::string, const TaskRecord*>> by_task;
-  for (const TaskRecord& r : records) by_task[{r.detector, r.method}][r.trial_id] = &r;
-
-  std::vector<std::string> detectors;
-  for (const auto& [label, point] : detector_point) detectors.push_back(label);
-  std::stable_sort(detectors.begin(), detectors.end(), [&](const std::string& a, const std::string& b) {
-    return std::make_tuple(detector_point[a], OrderIndex(options.detector_order, DetectorBase(a)), a) <
-           std::make_tuple(detector_point[b], OrderIndex(options.detector_order, DetectorBase(b)), b);
+  struct RowInfo {
+    std::string label, sweep;
+    std::tuple<int, size_t, size_t, std::string> order;
+  };
+  std::map<std::string, RowInfo> row_info;
+  for (size_t i = 0; i < records.size(); ++i) {
+    const TaskRecord& r = records[i];
+    const Placement& p = place[i];
+    auto& cell = by_task[{p.row_key, p.level}];
+    if (const auto it = cell.find(r.trial_id); it != cell.end()) {
+      HB_THROW(where, ": tasks ", it->second->id, " and ", r.id, " are both ", table.level_noun, " '", p.level,
+               "' in row '", p.row_label, p.row_sweep.empty() ? "" : " (" + p.row_sweep + ")", "' for trial ",
+               r.trial_id, ": a comparison by ", options.factor,
+               " needs one task per trial in each cell (compare along another factor, or give the tasks "
+               "different names)");
+    }
+    cell[r.trial_id] = &r;
+    const size_t det_order = OrderIndex(options.detector_order, DetectorBase(r.detector));
+    const size_t method_order = OrderIndex(options.method_order, r.method);
+    std::tuple<int, size_t, size_t, std::string> order;
+    if (options.factor == "method") order = {r.sweep_point, det_order, 0, p.row_key};
+    else if (options.factor == "detector") order = {r.sweep_point, method_order, 0, p.row_key};
+    else order = {0, det_order, method_order, p.row_key};
+    auto [it, inserted] = row_info.emplace(p.row_key, RowInfo{p.row_label, p.row_sweep, order});
+    if (!inserted && order < it->second.order) it->second.order = order;
+  }
+  if (options.factor != "method" && options.factor != "detector") {
+    // Sweep factor: rows by the first sweep point of their other axes' values.
+    std::map<std::string, int> rest_point;
+    for (size_t i = 0; i < records.size(); ++i) {
+      const auto it = rest_point.find(place[i].row_sweep);
+      if (it == rest_point.end() || records[i].sweep_point < it->second)
+        rest_point[place[i].row_sweep] = records[i].sweep_point;
+    }
+    for (auto& [key, info] : row_info) std::get<0>(info.order) = rest_point[info.sweep];
+  }
+  std::vector<std::string> rows;
+  for (const auto& [key, info] : row_info) rows.push_back(key);
+  std::stable_sort(rows.begin(), rows.end(), [&](const std::string& a, const std::string& b) {
+    return row_info[a].order < row_info[b].order;
   });
 
   std::vector<CellNote> pairing_notes, small_n_notes, absent_notes;
   std::vector<std::string> failed_notes;
   std::set<std::string> failed_seen;
-  for (const std::string& det : detectors) {
+  for (const std::string& key : rows) {
     Table2Row row;
-    row.detector = det;
-    row.sweep_label = detector_sweep[det];
+    row.label = row_info[key].label;
+    row.sweep_label = row_info[key].sweep;
     for (const std::string& other : table.others) {
       PairCell cell;
       cell.baseline = table.baseline;
       cell.other = other;
-      const auto& base_tasks = by_task[{det, table.baseline}];
-      const auto& other_tasks = by_task[{det, other}];
+      const auto& base_tasks = by_task[{key, table.baseline}];
+      const auto& other_tasks = by_task[{key, other}];
       for (const auto* tasks : {&base_tasks, &other_tasks}) {
         for (const auto& [trial, r] : *tasks) {
           if (r->status == "ok" && !r->converged())
@@ -443,7 +654,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
           if (r->status == "ok") continue;
           (tasks == &base_tasks ? cell.failed_baseline : cell.failed_other).push_back(trial);
           if (failed_seen.insert(r->id).second) {
-            failed_notes.push_back(StrCat("failed task ", r->id, " (", det, ", ", r->method, ", ",
+            failed_notes.push_back(StrCat("failed task ", r->id, " (", r->detector, ", ", r->method, ", ",
                                           trial, "): ", Short(r->error)));
           }
         }
@@ -463,7 +674,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
             if (r->status != "ok") continue;
             const double* v = FindMetric(*r, metric.name);
             if (v == nullptr || !std::isfinite(*v)) {
-              absent.push_back(r->method + " " + trial);
+              absent.push_back((tasks == &other_tasks ? other : table.baseline) + " " + trial);
               continue;
             }
             (tasks == &other_tasks ? a : b).push_back({trial, *v});
@@ -472,7 +683,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
         mc.pairs = PairByLabel(a, b, other, table.baseline);
         FillDifferences(&mc);
         RunTests(options, &mc);
-        const CellNote w{pair_name, det, metric.header, ""};
+        const CellNote w{pair_name, row.label, metric.header, ""};
         auto note = [&w](std::string text) {
           CellNote n = w;
           n.text = std::move(text);
@@ -499,7 +710,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
   // in every row.
   if (table.rows.size() >= 2) {
     Table2Row avg;
-    avg.detector = "Average";
+    avg.label = "Average";
     avg.is_average = true;
     std::vector<CellNote> avg_notes;
     for (size_t p = 0; p < table.others.size(); ++p) {
@@ -508,12 +719,12 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
       cell.other = table.others[p];
       for (const Table2Row& row : table.rows) {
         const PairCell& c = row.pairs[p];
-        for (const std::string& t : c.failed_baseline) cell.failed_baseline.push_back(row.detector + "/" + t);
-        for (const std::string& t : c.failed_other) cell.failed_other.push_back(row.detector + "/" + t);
+        for (const std::string& t : c.failed_baseline) cell.failed_baseline.push_back(row.label + "/" + t);
+        for (const std::string& t : c.failed_other) cell.failed_other.push_back(row.label + "/" + t);
         for (const std::string& t : c.not_converged_baseline)
-          cell.not_converged_baseline.push_back(row.detector + "/" + t);
+          cell.not_converged_baseline.push_back(row.label + "/" + t);
         for (const std::string& t : c.not_converged_other)
-          cell.not_converged_other.push_back(row.detector + "/" + t);
+          cell.not_converged_other.push_back(row.label + "/" + t);
       }
       for (size_t m = 0; m < table.metrics.size(); ++m) {
         MetricCell mc;
@@ -562,7 +773,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
         if (!partial.empty()) {
           avg_notes.push_back({pair_name, "Average", table.metrics[m].header,
                                StrCat("tests use the ", mc.pairs.labels.size(),
-                                      " trial(s) paired in every detector row; left out: ", Join(partial, ", "))});
+                                      " trial(s) paired in every row; left out: ", Join(partial, ", "))});
         }
         if (mc.pairs.labels.size() < 2 && !options.tests.empty()) {
           small_n_notes.push_back(
@@ -576,16 +787,20 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
     }
     table.rows.push_back(std::move(avg));
     table.notes.push_back(StrCat(
-        "Average row: each method column is the mean of the ", table.rows.size() - 1,
-        " detector rows (as the paper's), Δ the mean of the rows' Δ (GC: relative change of the "
-        "averages); its tests pair trials on their mean over the detector rows, using the trials "
-        "paired in every row."));
+        "Average row: each ", table.level_noun, " column is the mean of the ", table.rows.size() - 1, " ",
+        table.row_noun, " rows", options.factor == "method" ? " (as the paper's)" : "",
+        ", Δ the mean of the rows' Δ (GC: relative change of the averages); its tests pair trials on "
+        "their mean over the ", table.row_noun, " rows, using the trials paired in every row."));
     AddGroupedNotes(avg_notes, &table.notes);
   }
   AddGroupedNotes(pairing_notes, &table.notes);
   AddGroupedNotes(absent_notes, &table.notes);
   AddGroupedNotes(small_n_notes, &table.notes);
   for (const std::string& f : failed_notes) table.notes.push_back(f);
+  if (options.correction == "holm") {
+    const std::string holm_note = HolmAdjustTable(&table);
+    if (!holm_note.empty()) table.notes.push_back(holm_note);
+  }
   for (const std::string& n : DirectionNotes(table, options)) table.notes.push_back(n);
   // What the methods could not determine from the keypoints (held at
   // neutral, left out of joint-angle metrics and figures) and what they
@@ -617,6 +832,17 @@ std::string FormatPValue(double p) {
 }
 
 namespace {
+
+// "detector / method" -> "detector_method": letters, digits and '_' only.
+std::string CsvKey(const std::string& s) {
+  std::string out;
+  for (char ch : s) {
+    if (std::isalnum(static_cast<unsigned char>(ch))) out += ch;
+    else if (!out.empty() && out.back() != '_') out += '_';
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out;
+}
 
 enum class Style { kMarkdown, kLatex };
 
@@ -660,9 +886,12 @@ struct TestColumn {
 
 std::vector<TestColumn> TestColumns(const Table2& t) {
   std::vector<TestColumn> cols;
+  const bool holm = t.correction == "holm";
   for (const std::string& test : t.tests) {
     if (test == "paired_t") cols.push_back({test, "p (paired t)"});
+    if (test == "paired_t" && holm) cols.push_back({"paired_t_holm", "p Holm (paired t)"});
     if (test == "wilcoxon") cols.push_back({test, "p (Wilcoxon)"});
+    if (test == "wilcoxon" && holm) cols.push_back({"wilcoxon_holm", "p Holm (Wilcoxon)"});
     if (test == "bootstrap") cols.push_back({test, "95% CI of Δ (bootstrap)"});
   }
   return cols;
@@ -675,6 +904,14 @@ std::string TestCell(const MetricCell& c, const std::string& test, Style st) {
   }
   if (test == "wilcoxon" && c.wilcoxon) {
     if (c.wilcoxon->ok() && c.wilcoxon->p_value) return FormatPValue(*c.wilcoxon->p_value);
+    return StatusText(c.wilcoxon->status, c.wilcoxon->n);
+  }
+  if (test == "paired_t_holm" && c.t_test) {
+    if (c.t_test_p_holm) return FormatPValue(*c.t_test_p_holm);
+    return StatusText(c.t_test->status, c.t_test->n);
+  }
+  if (test == "wilcoxon_holm" && c.wilcoxon) {
+    if (c.wilcoxon_p_holm) return FormatPValue(*c.wilcoxon_p_holm);
     return StatusText(c.wilcoxon->status, c.wilcoxon->n);
   }
   if (test == "bootstrap" && c.bootstrap) {
@@ -737,27 +974,30 @@ std::string LatexEscape(const std::string& s) {
 
 // "rtm_hand5@p1 (detectors.0.epe_px=4)" under a sweep, else the label.
 std::string RowLabel(const Table2Row& row) {
-  return row.sweep_label.empty() ? row.detector : row.detector + " (" + row.sweep_label + ")";
-}
-
-// "q(10 px, 0.5)" for the table's GC column (gc_<d>px).
-std::string GcCaption(const Table2& t) {
-  for (const Table2Metric& m : t.metrics) {
-    const std::string d = GcThresholdText(m.name);
-    if (!d.empty()) return "q(" + d + " px, 0.5)";
-  }
-  return "q(10 px, 0.5)";
+  return row.sweep_label.empty() ? row.label : row.label + " (" + row.sweep_label + ")";
 }
 
 std::string Caption(const Table2& t) {
-  std::string s = StrCat(
-      "Table II: ", Join(t.others, ", "), " against the baseline ", t.baseline,
-      " per detector. MPJPE: the paper's pixel-derived MPJPE (G.2, median over cameras), mm; "
-      "GC: geometric consistency ", GcCaption(t), " (G.1)");
-  if (t.has_ground_truth) s += "; true MPJPE: 3D error of the 21 hand keypoints against ground truth, mm";
-  s += ". Values: mean ± sd over the paired trials; Δ = other − baseline (GC: relative change, %); "
-       "n = trials where both tasks succeeded; failed = failed tasks; not conv. = succeeded tasks "
-       "whose fit stopped without meeting its convergence test (included in the statistics).";
+  std::string s = t.factor == "method"
+                      ? StrCat("Table II: ", Join(t.others, ", "), " against the baseline ", t.baseline, " per detector.")
+                      : StrCat("Comparison of ", t.level_noun, "s: ", Join(t.others, ", "), " against the baseline ",
+                               t.baseline, " per ", t.row_noun, ".");
+  std::vector<std::string> described;
+  for (const Table2Metric& m : t.metrics) {
+    if (m.name == "pixel_mpjpe_mm") {
+      described.push_back("MPJPE: the paper's pixel-derived MPJPE (G.2, median over cameras), mm");
+    } else if (!GcThresholdText(m.name).empty()) {
+      described.push_back(StrCat("GC: geometric consistency q(", GcThresholdText(m.name), " px, 0.5) (G.1)"));
+    } else if (m.name == "true_mpjpe_hand_mm") {
+      described.push_back("true MPJPE: 3D error of the 21 hand keypoints against ground truth, mm");
+    } else {
+      described.push_back(StrCat(m.header, ": task metric ", m.name, " (docs/metrics.md)"));
+    }
+  }
+  s += " " + Join(described, "; ");
+  s += StrCat(". Values: mean ± sd over the paired trials; Δ = other − baseline (fractions such as GC: "
+              "relative change, %); n = trials where both tasks succeeded; failed = failed tasks; not conv. = succeeded tasks "
+              "whose fit stopped without meeting its convergence test (included in the statistics).");
   if (!t.source.empty()) s += " Source: " + t.source + ".";
   return s;
 }
@@ -766,14 +1006,14 @@ std::string Caption(const Table2& t) {
 
 std::string Table2Markdown(const Table2& t) {
   const std::vector<TestColumn> tests = TestColumns(t);
-  std::vector<std::string> header = {"Detector"};
+  std::vector<std::string> header = {t.row_header};
   for (const std::string& other : t.others) {
     const std::string pre = t.others.size() > 1 ? other + " vs " + t.baseline + ": " : "";
     for (const Table2Metric& m : t.metrics) {
       header.push_back(pre + m.header + " " + t.baseline);
       header.push_back(pre + m.header + " " + other);
       header.push_back(pre + "Δ " + m.header.substr(0, m.header.find(" (")) +
-                       (m.kind == "fraction" ? " (%)" : " (mm)"));
+                       (m.kind == "fraction" ? " (%)" : " (" + m.kind + ")"));
       for (const TestColumn& c : tests) header.push_back(pre + m.header.substr(0, m.header.find(" (")) + " " + c.header);
     }
     header.push_back(pre + "n");
@@ -822,7 +1062,7 @@ std::string Table2Latex(const Table2& t) {
   out << "% Generated by handbench report; requires \\usepackage{booktabs}.\n";
   out << "\\begin{table*}[t]\n\\centering\n\\small\n";
   out << "\\caption{" << LatexEscape(Caption(t)) << "}\n";
-  out << "\\label{tab:table2}\n";
+  out << "\\label{tab:" << (t.factor == "method" ? std::string("table2") : "compare_" + CsvKey(t.factor)) << "}\n";
   out << "\\begin{tabular}{l";
   for (size_t p = 0; p < t.others.size(); ++p) out << std::string(per_pair, 'r');
   out << "}\n\\toprule\n";
@@ -839,7 +1079,7 @@ std::string Table2Latex(const Table2& t) {
   std::string rules;
   for (size_t p = 0; p < t.others.size(); ++p) {
     for (const Table2Metric& m : t.metrics) {
-      const bool lower_better = m.kind == "mm";
+      const bool lower_better = m.kind != "fraction";
       out << " & \\multicolumn{" << per_metric << "}{c}{" << (lower_better ? "$\\downarrow$ " : "$\\uparrow$ ")
           << LatexEscape(m.header) << "}";
       rules += StrCat("\\cmidrule(lr){", col, "-", col + per_metric - 1, "}");
@@ -849,11 +1089,11 @@ std::string Table2Latex(const Table2& t) {
     col += 3;
   }
   out << " \\\\\n" << rules << "\n";
-  out << "Detector";
+  out << LatexEscape(t.row_header);
   for (const std::string& other : t.others) {
     for (const Table2Metric& m : t.metrics) {
       out << " & " << LatexEscape(t.baseline) << " & " << LatexEscape(other) << " & $\\Delta$"
-          << (m.kind == "fraction" ? "" : " (mm)");
+          << (m.kind == "fraction" ? "" : " (" + LatexEscape(m.kind) + ")");
       for (const TestColumn& c : tests) out << " & " << LatexEscape(c.header);
     }
     out << " & $n$ & failed & not conv.";
@@ -904,7 +1144,7 @@ std::string CsvText(const std::string& s) {
 
 std::string Table2Csv(const Table2& t) {
   std::vector<std::string> header = {
-      "detector",           "sweep",           "baseline",     "other",
+      CsvKey(t.row_noun),   "sweep",           "baseline",     "other",
       "n_trials",           "failed_baseline", "failed_other", "not_converged_baseline",
       "not_converged_other"};
   for (const Table2Metric& m : t.metrics) {
@@ -918,6 +1158,7 @@ std::string Table2Csv(const Table2& t) {
         header.push_back(m.name + "_bootstrap_ci_upper");
       } else {
         header.push_back(m.name + "_p_" + test);
+        if (t.correction == "holm") header.push_back(m.name + "_p_" + test + "_holm");
       }
     }
   }
@@ -925,7 +1166,7 @@ std::string Table2Csv(const Table2& t) {
   out << Join(header, ",") << "\n";
   for (const Table2Row& row : t.rows) {
     for (const PairCell& pc : row.pairs) {
-      std::vector<std::string> cells = {CsvText(row.detector),
+      std::vector<std::string> cells = {CsvText(row.label),
                                         CsvText(row.sweep_label),
                                         CsvText(pc.baseline),
                                         CsvText(pc.other),
@@ -945,8 +1186,11 @@ std::string Table2Csv(const Table2& t) {
         cells.push_back(CsvNumber(c.delta));
         cells.push_back(CsvNumber(c.delta_percent));
         for (const std::string& test : t.tests) {
+          const bool holm = t.correction == "holm";
           if (test == "paired_t") cells.push_back(CsvNumber(c.t_test ? c.t_test->p_value : std::nullopt));
+          if (test == "paired_t" && holm) cells.push_back(CsvNumber(c.t_test_p_holm));
           if (test == "wilcoxon") cells.push_back(CsvNumber(c.wilcoxon ? c.wilcoxon->p_value : std::nullopt));
+          if (test == "wilcoxon" && holm) cells.push_back(CsvNumber(c.wilcoxon_p_holm));
           if (test == "bootstrap") {
             const bool ok = c.bootstrap && c.bootstrap->ci;
             cells.push_back(CsvNumber(ok ? std::optional<double>(c.bootstrap->ci->lower) : std::nullopt));
@@ -1104,6 +1348,35 @@ std::vector<SweepSeries> SweepCurves(const std::vector<TaskRecord>& records, con
     if (any) out.push_back(std::move(s));
   }
   return out;
+}
+
+std::vector<PairedDifferenceGroup> TablePairedDifferences(const Table2& table, size_t metric,
+                                                         double confidence_level) {
+  if (metric >= table.metrics.size())
+    HB_THROW("TablePairedDifferences: metric ", metric, " of a table with ", table.metrics.size(), " metrics");
+  if (!(confidence_level > 0 && confidence_level < 1))
+    HB_THROW("TablePairedDifferences: confidence_level = ", confidence_level, "; must be in (0, 1)");
+  std::vector<PairedDifferenceGroup> groups;
+  for (const Table2Row& row : table.rows) {
+    if (row.is_average) continue;
+    for (const PairCell& pc : row.pairs) {
+      const MetricCell& c = pc.metrics.at(metric);
+      PairedDifferenceGroup g;
+      g.row = RowLabel(row);
+      g.other = pc.other;
+      g.trials = c.pairs.labels;
+      for (size_t i = 0; i < c.pairs.a.size(); ++i) g.differences.push_back(c.pairs.a[i] - c.pairs.b[i]);
+      const MethodSummary d = Summarize(g.differences);
+      g.mean = d.mean;
+      if (d.n >= 2 && d.sd) {
+        const double half = TQuantile(d.n, confidence_level) * *d.sd / std::sqrt(static_cast<double>(d.n));
+        g.lower = *d.mean - half;
+        g.upper = *d.mean + half;
+      }
+      groups.push_back(std::move(g));
+    }
+  }
+  return groups;
 }
 
 }  // namespace hb

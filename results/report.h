@@ -1,23 +1,31 @@
 #pragma once
 
-// The paper's Table II from a results file (docs/reports.md), and the data
-// behind the report figures (GC curve with a CI across subjects, metrics
-// against a swept detector setting).
+// Comparison tables from a results file (docs/reports.md): the paper's
+// Table II and its generalisation to any factor of the experiment, and the
+// data behind the report figures (GC curve with a CI across subjects,
+// metrics against a swept detector setting, per-trial paired differences).
 //
-// Table II: one row per detector label (a sweep point's detectors are their
-// own rows, "rtm_hand5@p2") plus an "Average" row; for each compared pair
-// (baseline, other) and each metric (pixel-derived MPJPE, paper G.2; GC_10,
-// G.1; true 3D MPJPE of the hand points when the file has ground truth): the
-// baseline's and the other method's mean +- sd over the paired trials, the
-// difference (other - baseline: mm for MPJPE, the relative change in percent
-// for GC as in the paper), and the p-values of the configured paired tests,
-// then the number of paired trials and of failed tasks.
+// A table compares the levels of one factor against a baseline level:
+//   factor "method"   (the paper's Table II): rows = detector labels (a sweep
+//                     point's detectors are their own rows, "rtm_hand5@p2");
+//   factor "detector": rows = methods (per sweep point, "end_to_end@p2");
+//   factor = a sweep axis path ("data.anatomy_variation"): the levels are
+//                     the axis' values, rows = detector / method (and the
+//                     values of the other axes).
+// For each compared pair (baseline, other) and each metric (by default the
+// pixel-derived MPJPE, paper G.2; GC_10, G.1; the true 3D MPJPE of the hand
+// points when the file has ground truth): the baseline's and the other
+// level's mean +- sd over the paired trials, the difference (other -
+// baseline: in the metric's unit, or the relative change in percent for
+// fractions such as GC, as in the paper), the p-values of the configured
+// paired tests and, with correction "holm", the Holm-adjusted p-values over
+// the table's family, then the number of paired trials and of failed tasks.
 //
-// Pairing is by trial id on the intersection of the trials where both
-// methods' tasks succeeded and have the metric (PairByLabel); a difference in
-// the trial sets is said in the notes. Failed tasks are counted in the table
-// and listed in the notes, never mixed into the numbers. n < 2 gives no
-// p-value and a note saying so.
+// Pairing is by trial id within a row (every other factor held equal), on
+// the intersection of the trials where both tasks succeeded and have the
+// metric (PairByLabel); a difference in the trial sets is said in the notes.
+// Failed tasks are counted in the table and listed in the notes, never mixed
+// into the numbers. n < 2 gives no p-value and a note saying so.
 //
 // Determinism: the same results file and options give byte-identical
 // Markdown, LaTeX and CSV (fixed formats, no locale, records sorted).
@@ -39,18 +47,37 @@ std::vector<TaskRecord> ReadTaskRecords(const ResultFile& file);
 struct Table2Metric {
   std::string name;      // TaskRecord metric name ("pixel_mpjpe_mm", "gc_10px", ...)
   std::string header;    // column title ("MPJPE (mm)")
-  // "mm": values and their difference in mm (3 decimals); "fraction": values
-  // in [0, 1] (3 decimals) and the difference as the relative change in % of
-  // the baseline (the paper's GC Δ).
+  // A unit ("mm", "px", "deg", "%", "m/s^2", "s"): lower is better, values
+  // and their difference in that unit (3 decimals). "fraction": higher is
+  // better, values in [0, 1] (3 decimals) and the difference as the relative
+  // change in % of the baseline (the paper's GC Δ).
   std::string kind = "mm";
 };
 
+// The column of a task metric by its name: "pixel_mpjpe_mm" -> "MPJPE (mm)",
+// "gc_<d>px" and "heldout_gc_<d>px" -> GC q(d, 0.5) (fraction), names with
+// "pck", "auc" or "auroc" -> fraction, otherwise the unit of the name's
+// suffix (_mm, _px, _deg, _pct, _m_s2, _s; lower is better). Throws hb::Error
+// for a name whose direction cannot be told from it, saying which names are
+// understood.
+Table2Metric MetricColumn(const std::string& name);
+
 struct Table2Options {
-  std::string baseline;             // compared against; must be a method in the file
-  std::vector<std::string> others;  // empty = every other method in the file
+  // The compared factor: "method", "detector" or a sweep axis path of the
+  // results ("data.anatomy_variation", "detectors.0.epe_px").
+  std::string factor = "method";
+  std::string baseline;             // compared against; a level of `factor` in the file
+  std::vector<std::string> others;  // empty = every other level in the file
   // Tests whose p-values are columns: "paired_t", "wilcoxon", "bootstrap"
   // (a 95% CI of the mean difference instead of a p-value).
   std::vector<std::string> tests = {"paired_t"};
+  // "holm": besides each p-value, its Holm (1979) adjustment over the
+  // family of that test's p-values in the table (every row, the Average row
+  // included, every compared level and metric); "none".
+  std::string correction = "holm";
+  // Metric columns by task metric name (MetricColumn); empty = the MPJPE
+  // and GC metrics below and, when any record has it, the true MPJPE.
+  std::vector<std::string> metrics;
   // Method and detector order of the rows/columns (e.g. the experiment's
   // lists); names not listed follow alphabetically. Detector labels match
   // by their name before any "@p<k>".
@@ -61,11 +88,12 @@ struct Table2Options {
   // Added when any task record has it (synthetic data with ground truth).
   std::string true_mpjpe_metric = "true_mpjpe_hand_mm";
   PairedComparisonOptions statistics;  // t-test, Wilcoxon and bootstrap options
-  // Throws hb::Error naming an unknown test (listing the known ones).
+  // Throws hb::Error naming an unknown test or correction (listing the
+  // known ones), an empty factor, or a metric MetricColumn refuses.
   void Check() const;
 };
 
-// One method's values of one metric on the paired trials.
+// One level's values of one metric on the paired trials.
 struct MethodSummary {
   int n = 0;
   std::optional<double> mean;  // n >= 1
@@ -84,6 +112,10 @@ struct MetricCell {
   std::optional<PairedTTestResult> t_test;  // present when the test is configured
   std::optional<WilcoxonResult> wilcoxon;
   std::optional<BootstrapResult> bootstrap;
+  // Holm-adjusted p-values (Table2Options::correction "holm"), present when
+  // the test gave a p-value.
+  std::optional<double> t_test_p_holm;
+  std::optional<double> wilcoxon_p_holm;
 };
 
 // One (row, method pair).
@@ -102,29 +134,41 @@ struct PairCell {
 };
 
 struct Table2Row {
-  std::string detector;     // label, or "Average"
-  std::string sweep_label;  // the sweep point of the label ("detectors.0.epe_px=2"), "" without a sweep
+  // Factor method: the detector label; detector: the method (with "@p<k>"
+  // under a sweep); a sweep axis: "detector / method". "Average" for the
+  // Average row.
+  std::string label;
+  // The sweep point of the row ("detectors.0.epe_px=2"; for a sweep factor
+  // the other axes' values), "" without a sweep.
+  std::string sweep_label;
   bool is_average = false;
   std::vector<PairCell> pairs;  // in Table2::others order
 };
 
 struct Table2 {
   std::string source;  // the results file
+  std::string factor = "method";     // Table2Options::factor
+  std::string level_noun = "method"; // "method", "detector", or "value of <axis>"
+  std::string row_header = "Detector";  // first column: "Detector", "Method" or "Detector / method"
+  std::string row_noun = "detector";    // "detector", "method" or "detector / method"
+  std::string correction = "holm";
   std::string baseline;
   std::vector<std::string> others;
   std::vector<std::string> tests;
   std::vector<Table2Metric> metrics;
   bool has_ground_truth = false;
-  std::vector<Table2Row> rows;  // detectors, then "Average" (when more than one detector)
+  std::vector<Table2Row> rows;  // rows, then "Average" (when more than one row)
   // Plain sentences: failed tasks, pairings on an intersection, n < 2,
   // metrics absent from some tasks, how the Average row is formed.
   std::vector<std::string> notes;
 };
 
 // Builds the table from task records (ReadTaskRecords). Throws hb::Error when
-// the baseline or another named method is not in the records (listing the
-// known methods), when there is no other method to compare, when no record
-// has the GC or MPJPE metric (listing the metrics present), or as
+// the factor is neither method, detector nor a sweep axis of the records
+// (listing the axes), when the baseline or another named level is not in
+// the records (listing the known levels), when there is no other level to
+// compare, when no record has a metric of the table (listing the metrics
+// present), when two tasks fall in the same cell for the same trial, or as
 // Table2Options::Check.
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
                    const std::string& source = "");
@@ -155,6 +199,27 @@ std::string FormatPValue(double p);
 
 // ---------------------------------------------------------------------------
 // Figure data
+
+// The per-trial paired differences (other - baseline, in the metric's unit;
+// for fractions the absolute difference, not the relative one) of one
+// metric in one (row, compared level) cell of a table, and their mean with
+// a two-sided t confidence interval (mean +- t_{(1+level)/2, n-1} sd /
+// sqrt(n); none with n < 2).
+struct PairedDifferenceGroup {
+  std::string row;    // row label with its sweep label, as the table shows it
+  std::string other;  // the compared level
+  std::vector<std::string> trials;
+  std::vector<double> differences;
+  std::optional<double> mean;
+  std::optional<double> lower;
+  std::optional<double> upper;
+};
+// Every non-Average row x compared level of `table` for its metric number
+// `metric` (index into table.metrics), rows in table order, levels in
+// table.others order. Throws hb::Error for an index out of range or a
+// level outside (0, 1).
+std::vector<PairedDifferenceGroup> TablePairedDifferences(const Table2& table, size_t metric,
+                                                         double confidence_level = 0.95);
 // ---------------------------------------------------------------------------
 
 // A mean curve over groups with a two-sided t confidence interval:

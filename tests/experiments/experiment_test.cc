@@ -219,6 +219,33 @@ TEST(Experiment, WrongTypesUnknownPluginsAndMissingKeys) {
   EXPECT_THAT(err, HasSubstr("duplicate key 'data'"));
 }
 
+// compare.factor: method (default), detector or a sweep axis; the baseline
+// must be a level of that factor; metric names must say their direction.
+TEST(Experiment, CompareFactorAndItsBaselineAreChecked) {
+  EXPECT_EQ(Parse("").compare.factor, "method");
+  EXPECT_EQ(Parse("").compare.correction, "holm");
+  const ExperimentSpec d = Parse("compare: {factor: detector, baseline: good, correction: none}\n");
+  EXPECT_EQ(d.compare.factor, "detector");
+  EXPECT_EQ(d.compare.correction, "none");
+  std::string err = ErrorOf(std::string(kBase) + "compare: {factor: detector, baseline: dlt}\n");
+  EXPECT_THAT(err, HasSubstr("compare.baseline 'dlt' is not one of the experiment's detectors"));
+  EXPECT_THAT(err, HasSubstr("good, bad"));
+  err = ErrorOf(std::string(kBase) + "compare: {factor: data.rig, baseline: ring}\n");
+  EXPECT_THAT(err, HasSubstr("compare.factor 'data.rig' is neither method, detector nor a sweep axis"));
+  EXPECT_THAT(err, HasSubstr("Allowed: method, detector"));
+  const ExperimentSpec s =
+      Parse("compare: {factor: data.tremor_amplitude_deg, baseline: '0'}\nsweep: {data.tremor_amplitude_deg: [0, 0.2]}\n");
+  EXPECT_EQ(s.compare.baseline, "0");
+  err = ErrorOf(std::string(kBase) +
+                "compare: {factor: data.tremor_amplitude_deg, baseline: '1'}\nsweep: {data.tremor_amplitude_deg: [0, 0.2]}\n");
+  EXPECT_THAT(err, HasSubstr("not a value of the sweep axis data.tremor_amplitude_deg: 0, 0.2"));
+  err = ErrorOf(std::string(kBase) + "compare: {correction: sidak}\n");
+  EXPECT_THAT(err, HasSubstr("correction = 'sidak'"));
+  err = ErrorOf(std::string(kBase) + "compare: {metrics: [pixel_mpjpe_mm, wobble]}\n");
+  EXPECT_THAT(err, HasSubstr("compare metric 'wobble'"));
+  EXPECT_THAT(err, HasSubstr("exp.yaml:"));
+}
+
 TEST(Experiment, RingOnlyDataKeysNeedTheRingRig) {
   std::string text = kBase;
   text.replace(text.find("rig: ring, num_cameras: 4"), 25, "rig: flir8, focal_px: 900");

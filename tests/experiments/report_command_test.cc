@@ -373,6 +373,68 @@ TEST(Report, SweepGivesTheErrorAgainstNoiseFigure) {
   EXPECT_THAT(testing::ReadFile(o.out_dir + "/README.md"), HasSubstr("`figures/error_vs_sweep.svg`"));
 }
 
+// A detector comparison recorded in the config: the report writes the
+// comparison table and the paired-difference figures (no Table II); an
+// explicit --factor method gives Table II from the same file.
+TEST(Report, DetectorFactorWritesTheComparisonTableAndFigures) {
+  testing::TempDir dir;
+  const std::string path = dir.File("results.h5");
+  {
+    ResultFile f = ResultFile::Create(path);
+    RunMetadata meta;
+    meta.config_yaml =
+        "name: x\ndetectors: [{name: base}, {name: new}]\nmethods: [{name: m1}, {name: m2}]\n"
+        "compare: {factor: detector, baseline: base, tests: [paired_t, wilcoxon], correction: holm}\n";
+    f.WriteMeta(meta);
+    for (int t = 0; t < 4; ++t)
+      for (const char* det : {"base", "new"})
+        for (const char* m : {"m1", "m2"}) {
+          TaskRecord r;
+          r.id = StrCat("t", t, det, m);
+          r.trial_id = StrCat("s0", t, "_A_1");
+          r.subject = StrCat("s0", t);
+          r.detector = det;
+          r.method = m;
+          r.status = "ok";
+          const double better = det[0] == 'n' ? 0.5 + 0.1 * t : 0;
+          r.metrics = {{"gc_10px", 0.8 + 0.01 * t + 0.1 * better}, {"pixel_mpjpe_mm", 4.0 + 0.2 * t - better}};
+          f.WriteTaskRecord(r);
+        }
+  }
+  ReportOptions o;
+  o.out_dir = dir.File("out");
+  o.overlays = false;
+  std::ostringstream log;
+  WriteReport(path, o, log);
+  const std::string md = testing::ReadFile(o.out_dir + "/comparison_detector.md");
+  EXPECT_THAT(md, HasSubstr("Comparison of detectors: new against the baseline base per method."));
+  EXPECT_THAT(md, HasSubstr("| Method |"));
+  EXPECT_THAT(md, HasSubstr("| m1 | "));
+  EXPECT_THAT(md, HasSubstr("p Holm (Wilcoxon)"));
+  EXPECT_TRUE(fs::exists(o.out_dir + "/comparison_detector.tex"));
+  EXPECT_TRUE(fs::exists(o.out_dir + "/comparison_detector.csv"));
+  EXPECT_FALSE(fs::exists(o.out_dir + "/table2.md"));
+  const std::string index = testing::ReadFile(o.out_dir + "/README.md");
+  for (const char* f : {"comparison_detector.md", "figures/paired_differences_pixel_mpjpe_mm.svg",
+                        "figures/paired_differences_gc_10px.png"}) {
+    EXPECT_TRUE(fs::exists(o.out_dir + "/" + f)) << f;
+    EXPECT_THAT(index, HasSubstr(std::string("`") + f + "`"));
+  }
+  const std::string svg = SvgText(testing::ReadFile(o.out_dir + "/figures/paired_differences_pixel_mpjpe_mm.svg"));
+  EXPECT_THAT(svg, HasSubstr("new − base"));
+  EXPECT_THAT(svg, HasSubstr("rows: 1 = m1; 2 = m2"));
+  // The method table from the same file, on request.
+  ReportOptions m = o;
+  m.out_dir = dir.File("methods");
+  m.factor = "method";
+  m.baseline = "m1";
+  WriteReportTables(path, m, log);
+  EXPECT_THAT(testing::ReadFile(m.out_dir + "/table2.md"), HasSubstr("Table II: m2 against the baseline m1"));
+  // Another factor without a baseline: the recorded one belongs to the detector factor.
+  m.baseline.clear();
+  EXPECT_THROW(WriteReportTables(path, m, log), Error);
+}
+
 // GC records of one detector "det": method a on 2 subjects (a t band over 2
 // subjects would span the plot), method b on 3.
 std::vector<TaskRecord> GcRecords() {

@@ -57,6 +57,21 @@ TEST(NiceTicks, StepsOfOneTwoFive) {
   EXPECT_EQ(TickLabel(25, 5), "25");
 }
 
+// A fixed tick step (numbered categories): ticks at its multiples inside
+// the fixed range, the range kept as given; a non-positive step is refused.
+TEST(Plot, TickStepGivesTicksAtItsMultiples) {
+  Figure f = LineFigure();
+  f.panels[0].x_axis.min = 0.5;
+  f.panels[0].x_axis.max = 3.5;
+  f.panels[0].x_axis.tick_step = 1;
+  const PanelLayout L = LayoutFigure(f).at(0);
+  EXPECT_EQ(L.x_ticks, (std::vector<double>{1, 2, 3}));
+  EXPECT_EQ(L.x_min, 0.5);
+  EXPECT_EQ(L.x_max, 3.5);
+  f.panels[0].x_axis.tick_step = 0;
+  EXPECT_THROW(f.Check(), Error);
+}
+
 TEST(Plot, PngDecodesWithTheCurveWhereItShouldBe) {
   testing::TempDir dir;
   const Figure f = LineFigure();

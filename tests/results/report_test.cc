@@ -87,13 +87,13 @@ TEST(Table2, ValuesEqualTheStatisticsFunctions) {
   const std::vector<TaskRecord> records = ThroughFile(Nominal(), dir);
   const Table2 table = BuildTable2(records, Options(), "results.h5");
   ASSERT_EQ(table.rows.size(), 3u);
-  EXPECT_EQ(table.rows[0].detector, "det_a");  // detector_order, not file order
-  EXPECT_EQ(table.rows[1].detector, "det_b");
+  EXPECT_EQ(table.rows[0].label, "det_a");  // detector_order, not file order
+  EXPECT_EQ(table.rows[1].label, "det_b");
   EXPECT_TRUE(table.rows[2].is_average);
   EXPECT_FALSE(table.has_ground_truth);
   ASSERT_EQ(table.metrics.size(), 2u);
   for (int row = 0; row < 2; ++row) {
-    const std::string det = table.rows[row].detector;
+    const std::string det = table.rows[row].label;
     const PairCell& pc = table.rows[row].pairs.at(0);
     EXPECT_EQ(pc.n_trials, 4);
     for (size_t m = 0; m < table.metrics.size(); ++m) {
@@ -155,7 +155,7 @@ TEST(Table2, WritersHaveThePaperLayoutAndAreDeterministic) {
                             FormatFixed(*pc.metrics[0].baseline.sd, 3) + " |"));
   EXPECT_THAT(md, HasSubstr(FormatPValue(*pc.metrics[0].t_test->p_value)));
   const std::string tex = Table2Latex(table);
-  for (const char* s : {"\\toprule", "\\midrule", "\\bottomrule", "\\cmidrule(lr){2-7}", "$\\pm$",
+  for (const char* s : {"\\toprule", "\\midrule", "\\bottomrule", "\\cmidrule(lr){2-9}", "$\\pm$",
                         "$\\Delta$", "det\\_a", "\\begin{tabular}{l", "$\\downarrow$ MPJPE (mm)"}) {
     EXPECT_THAT(tex, HasSubstr(s));
   }
@@ -164,7 +164,8 @@ TEST(Table2, WritersHaveThePaperLayoutAndAreDeterministic) {
   EXPECT_THAT(csv, HasSubstr("detector,sweep,baseline,other,n_trials,failed_baseline,failed_other,"
                              "not_converged_baseline,not_converged_other,"
                              "pixel_mpjpe_mm_baseline_n,pixel_mpjpe_mm_baseline_mean"));
-  EXPECT_THAT(csv, HasSubstr("gc_10px_p_wilcoxon,gc_10px_bootstrap_ci_lower"));
+  EXPECT_THAT(csv, HasSubstr("gc_10px_p_wilcoxon,gc_10px_p_wilcoxon_holm,gc_10px_bootstrap_ci_lower"));
+  EXPECT_THAT(md, HasSubstr("| MPJPE p (paired t) | MPJPE p Holm (paired t) | MPJPE p (Wilcoxon) |"));
   EXPECT_THAT(csv, HasSubstr("\ndet_a,,base,other,4,0,0,0,0,4,"));
   // Same input -> byte-identical text.
   const Table2 again = BuildTable2(Nominal(), Options(), "results.h5");
@@ -310,11 +311,11 @@ TEST(Table2, DirectionNoteCountsRowsWhereTheOtherMethodIsBetter) {
   EXPECT_EQ(direction,
             "Direction, other vs base over 2 detector row(s): lower MPJPE (mm) in 2 of 2 (p < 0.05 "
             "in 2); higher GC q(10, 0.5) in 2 of 2 (p < 0.05 in 2); lower true MPJPE hand (mm) in 1 "
-            "of 2 (p < 0.05 in 1) (paired t); the pixel-derived MPJPE and the true 3D error prefer "
+            "of 2 (p < 0.05 in 1) (paired t, Holm); the pixel-derived MPJPE and the true 3D error prefer "
             "the same method in 1 of 2 row(s).");
-  // The counted p-values are the table's own.
+  // The counted p-values are the table's own (Holm-adjusted).
   for (int row = 0; row < 2; ++row)
-    for (int m = 0; m < 2; ++m) EXPECT_LT(*table.rows[row].pairs[0].metrics[m].t_test->p_value, 0.05);
+    for (int m = 0; m < 2; ++m) EXPECT_LT(*table.rows[row].pairs[0].metrics[m].t_test_p_holm, 0.05);
 }
 
 TEST(Table2, BadComparisonsNameTheKnownMethods) {
@@ -423,6 +424,235 @@ TEST(SweepCurves, XIsTheFirstAxisValue) {
   EXPECT_THAT(Table2Csv(table), HasSubstr("\ndet@p1,detectors.0.epe_px=4,m,m2,2,0,0,"));
   for (TaskRecord& r : rs) r.sweep_label.clear();
   EXPECT_TRUE(SweepCurves(rs, "pixel_mpjpe_mm").empty());
+}
+
+// Holm over the table's family: every paired t p-value of the table (rows,
+// Average, metrics) adjusted together, against statsmodels'
+// multipletests(p, method='holm') on hand-made p-values (the HolmAdjust
+// tests) and here against HolmAdjust of the table's own p-values.
+TEST(Table2, HolmAdjustsOneFamilyPerTestOverTheWholeTable) {
+  Table2Options o = Options();
+  const Table2 table = BuildTable2(Nominal(), o);
+  for (const std::string test : {"paired_t", "wilcoxon"}) {
+    std::vector<double> p, holm;
+    for (const Table2Row& row : table.rows)
+      for (const PairCell& pc : row.pairs)
+        for (const MetricCell& c : pc.metrics) {
+          if (test == "paired_t") {
+            p.push_back(*c.t_test->p_value);
+            holm.push_back(*c.t_test_p_holm);
+          } else {
+            p.push_back(*c.wilcoxon->p_value);
+            holm.push_back(*c.wilcoxon_p_holm);
+          }
+        }
+    ASSERT_EQ(p.size(), 6u);  // 3 rows x 2 metrics
+    EXPECT_EQ(holm, HolmAdjust(p)) << test;
+    for (size_t i = 0; i < p.size(); ++i) EXPECT_GE(holm[i], p[i]);
+  }
+  bool noted = false;
+  for (const std::string& n : table.notes) noted = noted || n.rfind("p Holm: ", 0) == 0;
+  EXPECT_TRUE(noted);
+  // Off: no adjusted values, no column, no note.
+  o.correction = "none";
+  const Table2 plain = BuildTable2(Nominal(), o);
+  EXPECT_FALSE(plain.rows[0].pairs[0].metrics[0].t_test_p_holm);
+  EXPECT_THAT(Table2Markdown(plain), ::testing::Not(HasSubstr("Holm")));
+  EXPECT_THAT(Table2Csv(plain), ::testing::Not(HasSubstr("_holm")));
+  o.correction = "bonferroni";
+  try {
+    BuildTable2(Nominal(), o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("bonferroni"));
+    EXPECT_THAT(e.what(), HasSubstr("holm"));
+  }
+}
+
+// A detector comparison: rows are the methods, each compared detector is
+// paired with the baseline detector on the same trial and method; a known
+// per-trial detector difference comes out exactly.
+TEST(Table2, DetectorFactorPairsDetectorsWithinEachMethod) {
+  std::vector<TaskRecord> rs;
+  for (const char* method : {"two_stage", "end_to_end"}) {
+    for (int t = 0; t < 5; ++t) {
+      const std::string trial = "s0" + std::to_string(t + 1) + "_A_1";
+      const std::string subject = "s0" + std::to_string(t + 1);
+      const double base = 4 + 0.1 * t + (method[0] == 'e' ? -0.5 : 0);
+      // new_det is 0.3 + 0.02 t mm better than the baseline on every trial.
+      rs.push_back(Record(trial, subject, "rtm_hand5", method, base, 0.8));
+      rs.push_back(Record(trial, subject, "new_det", method, base - 0.3 - 0.02 * t, 0.85 + 0.001 * t));
+      rs.push_back(Record(trial, subject, "noisy", method, base + 1, 0.7));
+    }
+  }
+  Table2Options o;
+  o.factor = "detector";
+  o.baseline = "rtm_hand5";
+  o.tests = {"paired_t", "wilcoxon"};
+  o.method_order = {"two_stage", "end_to_end"};
+  o.detector_order = {"rtm_hand5", "new_det", "noisy"};
+  const Table2 table = BuildTable2(rs, o, "det.h5");
+  EXPECT_EQ(table.row_header, "Method");
+  EXPECT_EQ(table.others, (std::vector<std::string>{"new_det", "noisy"}));
+  ASSERT_EQ(table.rows.size(), 3u);
+  EXPECT_EQ(table.rows[0].label, "two_stage");
+  EXPECT_EQ(table.rows[1].label, "end_to_end");
+  EXPECT_TRUE(table.rows[2].is_average);
+  for (int row = 0; row < 2; ++row) {
+    const MetricCell& c = table.rows[row].pairs[0].metrics[0];
+    EXPECT_EQ(c.pairs.labels.size(), 5u);
+    EXPECT_NEAR(*c.delta, -0.3 - 0.02 * 2, 1e-12);  // mean of -0.3 - 0.02 t, t = 0..4
+    EXPECT_NEAR(*table.rows[row].pairs[1].metrics[0].delta, 1.0, 1e-12);
+  }
+  const std::string md = Table2Markdown(table);
+  EXPECT_THAT(md, HasSubstr("Comparison of detectors: new_det, noisy against the baseline rtm_hand5 per method."));
+  EXPECT_THAT(md, HasSubstr("| Method | new_det vs rtm_hand5: MPJPE (mm) rtm_hand5 |"));
+  EXPECT_THAT(md, HasSubstr("| two_stage | "));
+  EXPECT_THAT(Table2Csv(table), HasSubstr("method,sweep,baseline,other,"));
+  EXPECT_THAT(Table2Latex(table), HasSubstr("\\label{tab:compare_detector}"));
+  // The paired-difference figure data: the same differences per trial.
+  const std::vector<PairedDifferenceGroup> g = TablePairedDifferences(table, 0);
+  ASSERT_EQ(g.size(), 4u);  // 2 rows x 2 compared detectors
+  EXPECT_EQ(g[0].row, "two_stage");
+  EXPECT_EQ(g[0].other, "new_det");
+  ASSERT_EQ(g[0].differences.size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    const int t = g[0].trials[i].at(2) - '1';
+    EXPECT_NEAR(g[0].differences[i], -0.3 - 0.02 * t, 1e-12);
+  }
+  // mean +- t_{0.975, 4} sd / sqrt(5): sd of 0.02 * (0..4) = 0.02 * sqrt(2.5).
+  const double half = 2.7764451051977987 * 0.02 * std::sqrt(2.5) / std::sqrt(5.0);
+  EXPECT_NEAR(*g[0].mean, -0.34, 1e-12);
+  EXPECT_NEAR(*g[0].lower, -0.34 - half, 1e-9);
+  EXPECT_NEAR(*g[0].upper, -0.34 + half, 1e-9);
+  EXPECT_THROW(TablePairedDifferences(table, 9), Error);
+  // A baseline that is a method, not a detector.
+  o.baseline = "two_stage";
+  try {
+    BuildTable2(rs, o, "det.h5");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("Unknown detector 'two_stage'"));
+    EXPECT_THAT(e.what(), HasSubstr("rtm_hand5"));
+  }
+}
+
+// A detector present for one method only: its cells in the other row have
+// nothing to pair and say so; failed tasks are counted per detector.
+TEST(Table2, DetectorFactorWithMissingAndFailedTasks) {
+  std::vector<TaskRecord> rs;
+  for (int t = 0; t < 3; ++t) {
+    const std::string trial = "s0" + std::to_string(t + 1) + "_A_1";
+    const std::string subject = "s0" + std::to_string(t + 1);
+    for (const char* method : {"m1", "m2"}) rs.push_back(Record(trial, subject, "base", method, 4 + t, 0.8));
+    rs.push_back(Record(trial, subject, "new", "m1", 3 + t, 0.9, t != 1));  // fails on trial 2
+  }
+  Table2Options o;
+  o.factor = "detector";
+  o.baseline = "base";
+  const Table2 table = BuildTable2(rs, o);
+  ASSERT_EQ(table.rows.size(), 3u);
+  const PairCell& m1 = table.rows[0].pairs[0];
+  EXPECT_EQ(m1.n_trials, 2);
+  EXPECT_EQ(m1.failed_other, (std::vector<std::string>{"s02_A_1"}));
+  const PairCell& m2 = table.rows[1].pairs[0];
+  EXPECT_EQ(m2.n_trials, 0);
+  EXPECT_FALSE(m2.metrics[0].delta);
+  EXPECT_THAT(Table2Markdown(table), HasSubstr("n/a (n=0)"));
+}
+
+// A swept option as the factor: its values are the levels, rows are
+// detector / method (and the other axes), pairs on the same trial.
+TEST(Table2, SweepAxisFactorComparesTheAxisValues) {
+  std::vector<TaskRecord> rs;
+  int point = 0;
+  for (const char* noise : {"2", "4"}) {
+    for (const char* anatomy : {"false", "true"}) {
+      const std::string label = std::string("detectors.0.epe_px=") + noise + ",data.anatomy_variation=" + anatomy;
+      for (int t = 0; t < 3; ++t) {
+        const std::string trial = "s0" + std::to_string(t + 1) + "_A_1";
+        TaskRecord r = Record(trial, "s0" + std::to_string(t + 1), "det@p" + std::to_string(point), "m",
+                              std::atof(noise) + (anatomy[0] == 't' ? 0.5 + 0.01 * t : 0), 0.8);
+        r.sweep_point = point;
+        r.sweep_label = label;
+        r.id += label;
+        rs.push_back(r);
+      }
+      ++point;
+    }
+  }
+  Table2Options o;
+  o.factor = "data.anatomy_variation";
+  o.baseline = "false";
+  const Table2 table = BuildTable2(rs, o);
+  EXPECT_EQ(table.others, (std::vector<std::string>{"true"}));
+  EXPECT_EQ(table.level_noun, "value of data.anatomy_variation");
+  ASSERT_EQ(table.rows.size(), 3u);
+  EXPECT_EQ(table.rows[0].label, "det / m");
+  EXPECT_EQ(table.rows[0].sweep_label, "detectors.0.epe_px=2");
+  EXPECT_EQ(table.rows[1].sweep_label, "detectors.0.epe_px=4");
+  for (int row = 0; row < 2; ++row) EXPECT_NEAR(*table.rows[row].pairs[0].metrics[0].delta, 0.51, 1e-12);
+  EXPECT_THAT(Table2Markdown(table), HasSubstr("| det / m (detectors.0.epe_px=2) |"));
+  o.factor = "data.rig";
+  try {
+    BuildTable2(rs, o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("compare factor 'data.rig'"));
+    EXPECT_THAT(e.what(), HasSubstr("method, detector, data.anatomy_variation, detectors.0.epe_px"));
+  }
+  // The method factor on the same records pairs nothing across points but
+  // runs; the detector factor with a single detector has nothing to compare.
+  o.factor = "detector";
+  o.baseline = "det";
+  EXPECT_THROW(BuildTable2(rs, o), Error);
+}
+
+// Two tasks that fall in the same cell for one trial are an error, not a
+// silent overwrite.
+TEST(Table2, TwoTasksInOneCellAreAnError) {
+  std::vector<TaskRecord> rs = Nominal();
+  TaskRecord dup = rs.front();
+  dup.id = "other_id";
+  rs.push_back(dup);
+  try {
+    BuildTable2(rs, Options());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("other_id"));
+    EXPECT_THAT(e.what(), HasSubstr("one task per trial"));
+  }
+}
+
+// Metric columns by name: units and directions from the name; names whose
+// direction cannot be told are refused.
+TEST(Table2, MetricColumnsByName) {
+  EXPECT_EQ(MetricColumn("pixel_mpjpe_mm").header, "MPJPE (mm)");
+  EXPECT_EQ(MetricColumn("gc_5px").kind, "fraction");
+  EXPECT_EQ(MetricColumn("heldout_gc_10px").header, "held-out GC q(10, 0.5)");
+  EXPECT_EQ(MetricColumn("det_pck_5px").kind, "fraction");
+  EXPECT_EQ(MetricColumn("det_epe_px").kind, "px");
+  EXPECT_EQ(MetricColumn("det_epe_px").header, "det_epe (px)");
+  EXPECT_EQ(MetricColumn("joint_angle_rmse_deg").kind, "deg");
+  EXPECT_EQ(MetricColumn("jitter_rms_hand_m_s2").kind, "m/s^2");
+  EXPECT_THROW(MetricColumn("wobble"), Error);
+  std::vector<TaskRecord> rs = Nominal();
+  for (TaskRecord& r : rs) r.metrics.emplace_back("det_epe_px", r.method == "base" ? 2.0 : 2.0);
+  Table2Options o = Options();
+  o.metrics = {"det_epe_px", "gc_10px"};
+  const Table2 table = BuildTable2(rs, o);
+  ASSERT_EQ(table.metrics.size(), 2u);
+  EXPECT_EQ(table.metrics[0].name, "det_epe_px");
+  // Identical values (a 2D metric under a method comparison): no test.
+  EXPECT_EQ(table.rows[0].pairs[0].metrics[0].t_test->status, StatStatus::kAllDifferencesZero);
+  EXPECT_THAT(Table2Markdown(table), HasSubstr("Δ det_epe (px)"));
+  o.metrics = {"det_pck_5px"};
+  try {
+    BuildTable2(rs, o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("compare metric 'det_pck_5px': no task has it"));
+  }
 }
 
 TEST(GcThresholdText, ThresholdOfTheRunnersGcNames) {
