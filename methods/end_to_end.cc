@@ -727,6 +727,10 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
                 "> 0: Huber threshold = max(huber_px, this x median reprojection error of the "
                 "initial fit); 0: huber_px (the paper's fixed threshold)",
                 Rule::NonNegative())
+           .Add("gate_median_factor", &O::gate_median_factor, "",
+                "> 0: detections whose reprojection error under the initial two-stage fit exceeds "
+                "max(huber_px, this x its median error) are left out of the fit; 0: none are",
+                Rule::NonNegative())
            .Add("offset_weight", &O::offset_weight, "1/m^2",
                 "lambda_beta: weight of the mean squared marker offset (paper F.4)",
                 Rule::NonNegative())
@@ -901,13 +905,27 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
     huber_note = StrCat(huber_note, " (max(", options_.huber_px, ", ", options_.huber_median_factor,
                         " x median initial error))");
   }
+  // Detections the initial fit contradicts leave the objective.
+  Observations2D gated;
+  const Observations2D* fitted = &observations;
+  if (options_.gate_median_factor > 0) {
+    const ReprojectionObjectiveOptions plain = options_.Objective();
+    const double gate_px =
+        AdaptiveHuberPx(ReprojectionErrorsPx(observations, *input.rig, *input.model, init, plain),
+                        options_.gate_median_factor, options_.huber_px);
+    int64_t used = 0, dropped = 0;
+    gated = GateDetectionsByReprojection(observations, *input.rig, *input.model, init, plain, gate_px, &used,
+                                         &dropped);
+    fitted = &gated;
+    huber_note = StrCat(huber_note, "; gate ", gate_px, " px (max(", options_.huber_px, ", ",
+                        options_.gate_median_factor, " x median initial error)): ", dropped, " of ", used,
+                        " detections left out");
+  }
   ModelFit fit;
   if (options_.trajectory == "bspline") {
-    fit = FitBSplineTrajectory(observations, *input.rig, *input.model, init, objective,
-                               options_.BSpline());
+    fit = FitBSplineTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.BSpline());
   } else {
-    fit = FitMlpTrajectory(observations, *input.rig, *input.model, init, objective,
-                           options_.Mlp(), input.seed);
+    fit = FitMlpTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.Mlp(), input.seed);
   }
   // The strength of the fitted parameters at the fitted poses, with the
   // markers seen by at least two cameras per frame (the init's gauge).
@@ -922,9 +940,9 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
                               MarkerIndexForKeypoints(*input.model, observations.keypoints()),
                               input.model->num_markers(), options_.min_confidence),
       observability);
-  fit.summary.message = StrCat("init two_stage (", init.summary.seconds, " s, ",
-                               init.summary.solves_not_converged, " of ", init.summary.solves,
-                               " solves not converged); ", huber_note, "; ", fit.summary.message);
+  fit.summary.message = StrCat("init two_stage (", init.summary.solves_not_converged, " of ",
+                               init.summary.solves, " solves not converged); ", huber_note, "; ",
+                               fit.summary.message);
   fit.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ModelFitToReconstruction(*input.model, observations.keypoints(), fit);
 }

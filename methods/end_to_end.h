@@ -161,6 +161,12 @@ struct EndToEndOptions {
   // paper's fixed 1 px). docs/methods/end_to_end.md "Robust loss".
   double huber_px = 1;
   double huber_median_factor = 3;
+  // > 0: detections whose reprojection error under the initial two-stage
+  // fit exceeds max(huber_px, gate_median_factor x the median of those
+  // errors) are left out of the fit (GateDetectionsByReprojection): a
+  // robust init's verdict on swaps and confident gross errors, which the
+  // Huber loss would otherwise still weigh linearly. 0: off.
+  double gate_median_factor = 3;
   double offset_weight = 1e3;
   // Detections with a confidence below this are ignored (the same rule as
   // every triangulation-based method: kept when confidence >= min_confidence

@@ -66,7 +66,7 @@ int ForEachReprojection(const Observations2D& observations, const Rig& rig, cons
         if (!(x_in_cam.z() > 0)) continue;
         const Eigen::Vector2d pixel = camera.ProjectFromCamera(x_in_cam);
         if (!pixel.allFinite()) continue;
-        visit(d, std::hypot(pixel.x() - d.u, pixel.y() - d.v));
+        visit(t, c, j, d, std::hypot(pixel.x() - d.u, pixel.y() - d.v));
       }
     }
   }
@@ -82,7 +82,7 @@ ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& o
   ReprojectionObjectiveValue value;
   double sum = 0;
   const int J = ForEachReprojection(observations, rig, model, fit, options, &value.num_detections,
-                                    [&](const Detection2D& d, double e) {
+                                    [&](int, int, int, const Detection2D& d, double e) {
                                       sum += d.confidence * HuberPx(e, options.huber_px);
                                     });
   const int M = model.num_markers();
@@ -100,8 +100,27 @@ std::vector<double> ReprojectionErrorsPx(const Observations2D& observations, con
   std::vector<double> errors;
   int64_t count = 0;
   ForEachReprojection(observations, rig, model, fit, options, &count,
-                      [&](const Detection2D&, double e) { errors.push_back(e); });
+                      [&](int, int, int, const Detection2D&, double e) { errors.push_back(e); });
   return errors;
+}
+
+Observations2D GateDetectionsByReprojection(const Observations2D& observations, const Rig& rig,
+                                            const KinematicModel& model, const ModelFit& fit,
+                                            const ReprojectionObjectiveOptions& options, double gate_px,
+                                            int64_t* num_used, int64_t* num_dropped) {
+  if (!(gate_px > 0)) HB_THROW("GateDetectionsByReprojection: gate_px = ", gate_px, "; must be > 0");
+  Observations2D gated = observations;
+  int64_t used = 0, dropped = 0;
+  ForEachReprojection(observations, rig, model, fit, options, &used,
+                      [&](int t, int c, int j, const Detection2D&, double e) {
+                        if (e > gate_px) {
+                          gated.at(t, c, j).confidence = 0;
+                          ++dropped;
+                        }
+                      });
+  if (num_used != nullptr) *num_used = used;
+  if (num_dropped != nullptr) *num_dropped = dropped;
+  return gated;
 }
 
 double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, double floor_px) {

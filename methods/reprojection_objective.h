@@ -90,4 +90,18 @@ std::vector<double> ReprojectionErrorsPx(const Observations2D&, const Rig&, cons
 // median_factor or floor_px is not > 0.
 double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, double floor_px);
 
+// The observations with every detection whose reprojection error under
+// `fit` exceeds gate_px set missing (confidence 0): the detections a robust
+// initial fit contradicts (a swapped finger, a confident gross error) leave
+// the objective instead of pulling on it through the Huber loss's linear
+// tail. Detections the objective does not use (UsesDetection, no marker,
+// behind the camera, failed frames) are kept as they are. `num_used`,
+// `num_dropped` (nullable) receive the detections evaluated and those set
+// missing. Same checks as EvaluateReprojectionObjective; throws hb::Error
+// when gate_px is not > 0.
+Observations2D GateDetectionsByReprojection(const Observations2D& observations, const Rig& rig,
+                                            const KinematicModel& model, const ModelFit& fit,
+                                            const ReprojectionObjectiveOptions& options, double gate_px,
+                                            int64_t* num_used, int64_t* num_dropped);
+
 }  // namespace hb

@@ -150,6 +150,33 @@ TEST_F(ReprojectionObjectiveTest, ErrorsOfTheDetectionsInTheObjective) {
   EXPECT_NEAR(e[0], 5.0, 1e-9);
 }
 
+// The gate sets missing exactly the detections whose error under the fit
+// exceeds it (here the 5 px one), and keeps every other entry as it was.
+TEST_F(ReprojectionObjectiveTest, GateLeavesOutTheDetectionsTheFitContradicts) {
+  int64_t used = 0, dropped = 0;
+  const Observations2D gated =
+      GateDetectionsByReprojection(observations_, rig_, model_, fit_, {}, 4.9, &used, &dropped);
+  EXPECT_EQ(used, 2);
+  EXPECT_EQ(dropped, 1);
+  EXPECT_EQ(gated.at(1, 2, 11).confidence, 0);
+  EXPECT_EQ(gated.at(1, 2, 11).u, observations_.at(1, 2, 11).u);  // the pixel is kept, only unused
+  EXPECT_EQ(gated.at(0, 0, 0).confidence, 0.8);
+  for (int t = 0; t < 2; ++t)
+    for (int c = 0; c < 8; ++c)
+      for (int j = 0; j < observations_.num_keypoints(); ++j) {
+        if (t == 1 && c == 2 && j == 11) continue;
+        const Detection2D& a = gated.at(t, c, j);
+        const Detection2D& b = observations_.at(t, c, j);
+        EXPECT_TRUE((a.u == b.u || (a.u != a.u && b.u != b.u)) && a.confidence == b.confidence) << t << c << j;
+      }
+  // Above both errors: nothing is dropped; the evaluation of the gated
+  // observations leaves the dropped one out of the objective.
+  GateDetectionsByReprojection(observations_, rig_, model_, fit_, {}, 5.1, &used, &dropped);
+  EXPECT_EQ(dropped, 0);
+  EXPECT_EQ(EvaluateReprojectionObjective(gated, rig_, model_, fit_, {}).num_detections, 1);
+  EXPECT_THROW(GateDetectionsByReprojection(observations_, rig_, model_, fit_, {}, 0, nullptr, nullptr), Error);
+}
+
 TEST(AdaptiveHuberPx, MedianTimesFactorWithAFloor) {
   EXPECT_DOUBLE_EQ(AdaptiveHuberPx({4, 1, 2}, 3, 1), 6);        // median 2
   EXPECT_DOUBLE_EQ(AdaptiveHuberPx({4, 1, 2, 3}, 2, 1), 5);     // median 2.5
