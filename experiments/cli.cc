@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/rig_io.h"
 #include "experiments/commands.h"
+#include "experiments/compare_command.h"
 #include "experiments/confidence_fit.h"
 #include "experiments/detector_stats_commands.h"
 #include "experiments/model_commands.h"
@@ -235,6 +236,45 @@ void AddReportCommand(CLI::App& app, Action* action) {
   });
 }
 
+void AddCompareCommands(CLI::App& app, Action* action) {
+  auto new_path = std::make_shared<std::string>();
+  auto baseline_path = std::make_shared<std::string>();
+  auto o = std::make_shared<CompareRunsOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare",
+      "Table II from two results files that share trial data (a new run against a published "
+      "run), without rerunning the baseline");
+  cmd->add_option("NEW", *new_path, "results file of the new run (results.h5 or tasks.h5)")
+      ->required();
+  cmd->add_option("BASELINE", *baseline_path,
+                  "results file of the baseline run (results.h5 or tasks.h5)")
+      ->required();
+  cmd->add_option("-o,--out", o->out_dir, "output directory (docs/reports.md)")->required();
+  cmd->add_option("--factor", o->factor,
+                  "what the table compares: method (default: detector when the files' detector "
+                  "sets differ and their method sets are equal, else method)");
+  cmd->add_option("--baseline", o->baseline,
+                  "baseline level of the factor (default: BASELINE's compare.baseline)");
+  cmd->add_option("--tests", o->tests,
+                  "paired tests: paired_t, wilcoxon, bootstrap (default: BASELINE's compare.tests)")
+      ->delimiter(',');
+  cmd->add_option("--correction", o->correction, "p-value correction: holm or none")
+      ->capture_default_str();
+  cmd->callback([=] {
+    *action = [=] { CompareRuns(*new_path, *baseline_path, *o, std::cerr); };
+  });
+
+  auto results = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  CLI::App* exp = app.add_subcommand(
+      "export-tasks",
+      "Write the task records of a results file (no trial arrays) to a small file that "
+      "compare and report --tables-only read");
+  exp->add_option("RESULTS", *results, "combined results file (OUT/results.h5)")->required();
+  exp->add_option("-o,--out", *out, "file to write (e.g. tasks.h5)")->required();
+  exp->callback([=] { *action = [=] { ExportTaskRecords(*results, *out, std::cerr); }; });
+}
+
 void AddDetectorStatsCommand(CLI::App& app, Action* action) {
   auto config = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("detector_stats_out");
@@ -325,6 +365,7 @@ int RunCli(int argc, char** argv) {
   int status = 0;
   AddRunCommands(app, &action, &status);
   AddReportCommand(app, &action);
+  AddCompareCommands(app, &action);
   AddDetectorStatsCommand(app, &action);
   AddConfidenceFitCommand(app, &action);
   // CLI11 reports an unknown subcommand as "A subcommand is required": name it

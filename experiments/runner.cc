@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/trial_hash.h"
 #include "core/version.h"
 #include "experiments/effective_config.h"
 #include "experiments/recordings_source.h"
@@ -111,6 +112,9 @@ class DataCache {
     Trial trial;            // rig, keypoints, ground truth + this detector's detections
     std::string detector;   // detector label
     std::vector<std::string> detector_notes;  // Detector::DetectWithNotes
+    // TrialDataHashHex of the trial as loaded (detections are not hashed, so
+    // a trial read back from a data file hashes as the one generated).
+    std::string trial_data_hash;
   };
 
   std::shared_ptr<const Entry> Get(const std::string& key,
@@ -387,6 +391,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
               if (entry->trial.observations.size() == 1) {
                 entry->detector = entry->trial.observations.begin()->first;
                 entry->detector_notes = f.ReadDetectionNotes(t.trial_id, entry->detector);
+                entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
                 return std::shared_ptr<const DataCache::Entry>(entry);
               }
             }
@@ -396,6 +401,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
         }
         entry->trial = trials(point, t);
         entry->trial.observations.clear();
+        entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
         Observations2D obs = DetectOnTrial(point, t, entry->trial, plugins, &entry->detector_notes);
         entry->trial.observations.emplace(record.detector, std::move(obs));
         AtomicWrite(path, [&](ResultFile& f) {
@@ -408,6 +414,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
         return std::shared_ptr<const DataCache::Entry>(entry);
       });
       const Trial& trial = data->trial;
+      record.trial_data_hash = data->trial_data_hash;
       const Observations2D& obs = trial.observations.at(data->detector);
       for (const std::string& n : data->detector_notes) record.notes.push_back("detector: " + n);
       auto method = plugins.methods.Create(t.method->plugin, t.method->options);
@@ -542,6 +549,7 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
     out.WriteEffectiveConfig(EffectiveExperimentYaml(spec));
     bool rig_written = false;
     std::set<std::string> data_written;
+    std::map<std::string, std::string> data_hash;  // data id -> TrialDataHashHex of its trial
     std::set<std::string> labels_written;  // "<trial>/<detector label>" with detections in `out`
     for (const TaskSpec& t : expanded.tasks) {
       std::string detail;
@@ -554,13 +562,14 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
         continue;
       }
       const ResultFile tf = ResultFile::Open(TaskPath(out_dir, t.id));
-      const TaskRecord record = tf.ReadTaskRecord(t.id);
+      TaskRecord record = tf.ReadTaskRecord(t.id);
       // Trial data and detections, once each.
       const std::string data_id = DetectionsId(expanded.points[t.sweep_point], t);
       const std::string dpath = DataPath(out_dir, data_id);
       if (!data_written.count(data_id) && fs::exists(dpath)) {
         const ResultFile df = ResultFile::Open(dpath);
         Trial trial = df.ReadTrial(t.trial_id);
+        data_hash[data_id] = TrialDataHashHex(trial, expanded.points[t.sweep_point].data.fps_hz);
         if (!rig_written) {
           out.WriteRig(trial.rig);
           rig_written = true;
@@ -578,6 +587,12 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
         const std::vector<std::string> dets = df.Detectors(t.trial_id);
         if (dets.size() == 1)
           out.WriteObservations(t.trial_id, label, df.ReadObservations(t.trial_id, dets[0]));
+      }
+      // A task run before trial data hashes were recorded gets the hash of
+      // its data file (the trial as the run loaded it).
+      if (record.trial_data_hash.empty()) {
+        const auto h = data_hash.find(data_id);
+        if (h != data_hash.end()) record.trial_data_hash = h->second;
       }
       out.WriteTaskRecord(record);
       if (record.status == "ok") {

@@ -833,6 +833,8 @@ void ResultFile::WriteTaskRecord(const TaskRecord& r) {
   WriteNumber<int64_t>(g.get(), "solves", r.solves, path_);
   WriteNumber<int64_t>(g.get(), "solves_not_converged", r.solves_not_converged, path_);
   WriteString(g.get(), "config", r.config_yaml, path_);
+  // Optional: records from files written before trial hashes have none.
+  if (!r.trial_data_hash.empty()) WriteString(g.get(), "trial_data_hash", r.trial_data_hash, path_);
   std::vector<std::string> names;
   std::vector<double> values;
   for (const auto& [n, v] : r.metrics) {
@@ -865,6 +867,14 @@ TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   r.status = ReadString(g.get(), "status", path_);
   r.error = ReadString(g.get(), "error", path_);
   r.config_yaml = ReadString(g.get(), "config", path_);
+  if (H5Aexists(g.get(), "trial_data_hash") > 0) {
+    r.trial_data_hash = ReadString(g.get(), "trial_data_hash", path_);
+    const bool hex16 = r.trial_data_hash.size() == 16 &&
+                       r.trial_data_hash.find_first_not_of("0123456789abcdef") == std::string::npos;
+    if (!hex16)
+      HB_THROW(path_, ": /tasks/", task_id, ": attribute trial_data_hash = '", r.trial_data_hash,
+               "'; must be 16 lowercase hex digits");
+  }
   const auto names = ReadStrings(g.get(), "metric_names", path_);
   const auto values = ReadDataset<double>(g.get(), "metrics", nullptr, path_);
   if (names.size() != values.size())

@@ -66,6 +66,11 @@ struct TaskRecord {
   int solves_not_converged = 0;
   bool converged() const { return solves_not_converged == 0; }
   std::string config_yaml;   // the task's effective config
+  // Content hash of the trial's data as the runner loaded it (16 hex digits,
+  // core/trial_hash.h TrialDataHash): equal in two files when a trial id
+  // names the same data, whatever the experiments are called. "" in files
+  // written before it was stored (attribute `trial_data_hash` absent).
+  std::string trial_data_hash;
   // Scalar metrics by name ("gc10", "pixel_mpjpe_mm", "true_mpjpe_hand_mm",
   // ...); units are in the names. A metric that could not be computed is
   // absent and explained in `notes`.
