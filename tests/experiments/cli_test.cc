@@ -90,6 +90,41 @@ TEST(Cli, LibraryErrorsExitWithStatusOneAndAMessage) {
   EXPECT_THAT(r.out, Not(HasSubstr("camera")));
 }
 
+TEST(Cli, CompareTwoRunsAndExportTheirTasks) {
+  testing::TempDir dir;
+  const std::string body =
+      "seed: 5\n"
+      "data: {subjects: 2, tasks: [A], duration_s: 1, rig: ring, num_cameras: 4}\n"
+      "methods:\n  - {name: dlt, plugin: dlt}\n"
+      "  - {name: robust, plugin: robust_triangulation, num_threads: 1}\n"
+      "compare: {baseline: dlt}\n";
+  testing::WriteFile(dir.File("a.yaml"),
+                     "name: cli_a\ndetectors:\n  - {name: good, plugin: synthetic_error, "
+                     "preset: rtm_hand5}\n" + body);
+  testing::WriteFile(dir.File("b.yaml"),
+                     "name: cli_b\ndetectors:\n  - {name: bad, plugin: synthetic_error, "
+                     "preset: hrnet_onehand10k}\n" + body);
+  ASSERT_EQ(RunCliCaptured({"run", dir.File("a.yaml"), "-o", dir.File("a"), "-j", "2"}).status, 0);
+  ASSERT_EQ(RunCliCaptured({"run", dir.File("b.yaml"), "-o", dir.File("b"), "-j", "2"}).status, 0);
+  CliResult r = RunCliCaptured({"export-tasks", dir.File("b/results.h5"), "-o", dir.File("b/tasks.h5")});
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = RunCliCaptured({"compare", dir.File("a/results.h5"), dir.File("b/tasks.h5"), "-o",
+                      dir.File("cmp"), "--factor", "method", "--tests", "paired_t,wilcoxon"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("compare: wrote table2.md, table2.tex, table2.csv"));
+  const std::string md = testing::ReadFile(dir.File("cmp/table2.md"));
+  EXPECT_THAT(md, HasSubstr("Source: results.h5 (new run) and tasks.h5 (baseline run)."));
+  EXPECT_THAT(md, HasSubstr("MPJPE p (Wilcoxon)"));
+  // Errors exit with 1 and name the file; a missing -o is a usage error.
+  r = RunCliCaptured({"compare", dir.File("a/results.h5"), dir.File("nope.h5"), "-o", dir.File("x")});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("nope.h5"));
+  r = RunCliCaptured({"compare", dir.File("a/results.h5"), dir.File("b/tasks.h5")});
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("--out"));
+}
+
 TEST(Cli, RigShowWarnsAboutAnImplausibleRigAndExitsZero) {
   const std::string rig = testing::SourcePath("tests/data/rigs/anipose_mm.toml");
   CliResult r = RunCliCaptured({"rig", "show", rig});
