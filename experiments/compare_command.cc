@@ -383,6 +383,11 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
   const std::string automatic = ChooseCompareFactor(nr.records, br.records, &factor_reason);
   summary.factor = options.factor.empty() ? automatic : options.factor;
   if (!options.factor.empty()) factor_reason = StrCat("Factor: ", options.factor, " (--factor)");
+  if (options.correction != "none") {
+    HB_THROW("compare: --correction ", options.correction,
+             ": this build's Table II has no multiple-comparison correction; pass --correction "
+             "none (the p-values are then unadjusted, as in handbench report)");
+  }
   if (summary.factor != "method") {
     HB_THROW("compare: factor '", summary.factor,
              "': this build's Table II compares methods only (factor method); ",

@@ -32,8 +32,9 @@ struct CompareRunsOptions {
   // Paired tests: paired_t, wilcoxon, bootstrap; empty = BASELINE.h5's
   // compare.tests (paired_t when it has none).
   std::vector<std::string> tests;
-  // Multiple-comparison correction of the p-values: "holm" or "none".
-  std::string correction = "holm";
+  // Multiple-comparison correction of the p-values: "holm" or "none". This
+  // build's Table II has none: "holm" is an error saying so.
+  std::string correction = "none";
   // Throws hb::Error naming an empty out_dir or a correction other than
   // holm / none.
   void Check() const;
