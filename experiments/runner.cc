@@ -409,6 +409,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
                        point.seed, CodeVersion(), DependencyVersions(), "data"});
           f.WriteRig(entry->trial.rig);
           f.WriteTrial(entry->trial);
+          f.WriteTrialDataHash(t.trial_id, entry->trial_data_hash);
           f.WriteDetectionNotes(t.trial_id, record.detector, entry->detector_notes);
         });
         return std::shared_ptr<const DataCache::Entry>(entry);
@@ -575,6 +576,7 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
           rig_written = true;
         }
         out.WriteTrial(trial);
+        out.WriteTrialDataHash(t.trial_id, data_hash[data_id]);
         data_written.insert(data_id);
         for (const auto& [label, obs] : trial.observations)
           labels_written.insert(t.trial_id + "/" + label);

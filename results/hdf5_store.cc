@@ -852,6 +852,30 @@ void ResultFile::WriteTaskRecord(const TaskRecord& r) {
   WriteNumber<double>(g.get(), "wall_seconds", r.wall_seconds, path_);
 }
 
+namespace {
+bool IsHex16(const std::string& s) {
+  return s.size() == 16 && s.find_first_not_of("0123456789abcdef") == std::string::npos;
+}
+}  // namespace
+
+void ResultFile::WriteTrialDataHash(const std::string& trial_id, const std::string& hash) {
+  if (!IsHex16(hash))
+    HB_THROW(path_, ": trial '", trial_id, "': trial data hash '", hash,
+             "' is not 16 lowercase hex digits");
+  Handle g = OpenGroup(file_, TrialPath(trial_id), path_);
+  WriteString(g.get(), "trial_data_hash", hash, path_);
+}
+
+std::string ResultFile::ReadTrialDataHash(const std::string& trial_id) const {
+  Handle g = OpenGroup(file_, TrialPath(trial_id), path_);
+  if (H5Aexists(g.get(), "trial_data_hash") <= 0) return "";
+  const std::string hash = ReadString(g.get(), "trial_data_hash", path_);
+  if (!IsHex16(hash))
+    HB_THROW(path_, ": ", TrialPath(trial_id), ": attribute trial_data_hash = '", hash,
+             "'; must be 16 lowercase hex digits");
+  return hash;
+}
+
 TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   CheckName("task id", task_id);
   Handle g = OpenGroup(file_, "/tasks/" + task_id, path_);
@@ -869,9 +893,7 @@ TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   r.config_yaml = ReadString(g.get(), "config", path_);
   if (H5Aexists(g.get(), "trial_data_hash") > 0) {
     r.trial_data_hash = ReadString(g.get(), "trial_data_hash", path_);
-    const bool hex16 = r.trial_data_hash.size() == 16 &&
-                       r.trial_data_hash.find_first_not_of("0123456789abcdef") == std::string::npos;
-    if (!hex16)
+    if (!IsHex16(r.trial_data_hash))
       HB_THROW(path_, ": /tasks/", task_id, ": attribute trial_data_hash = '", r.trial_data_hash,
                "'; must be 16 lowercase hex digits");
   }

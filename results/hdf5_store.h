@@ -118,6 +118,14 @@ class ResultFile {
   Trial ReadTrial(const std::string& trial_id) const;
   std::vector<std::string> TrialIds() const;
 
+  // Attribute `trial_data_hash` of /trials/<id> (written after WriteTrial):
+  // the trial's TrialDataHashHex (core/trial_hash.h), as in its tasks'
+  // records. Reading returns "" when the trial has none (datasets, files
+  // written before it existed); a value that is not 16 lowercase hex digits
+  // is an hb::Error naming the file and trial.
+  void WriteTrialDataHash(const std::string& trial_id, const std::string& hash);
+  std::string ReadTrialDataHash(const std::string& trial_id) const;
+
   void WriteObservations(const std::string& trial_id, const std::string& detector,
                          const Observations2D& observations);
   Observations2D ReadObservations(const std::string& trial_id, const std::string& detector) const;

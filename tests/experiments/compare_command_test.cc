@@ -111,20 +111,46 @@ TEST(TrialDataHash, EqualUnderTwoExperimentNamesAndDiffersWithSeedOrData) {
   EXPECT_EQ(three.at("s02_A_1"), a.at("s02_A_1"));
 }
 
-TEST(TrialDataHash, SameForAnyNumberOfJobsAndForTrialsReadBackFromDataFiles) {
+TEST(TrialDataHash, SameForAnyNumberOfJobsShardsAndTrialsReadBackFromDataFiles) {
   testing::TempDir dir;
   const std::string text = Experiment("jobs", std::string(kGood) + kBad);
   const auto one = HashByTrial(Records(RunExp(text, dir.File("j1"), 1)));
   const auto two = HashByTrial(Records(RunExp(text, dir.File("j2"), 3)));
   EXPECT_EQ(one, two);
+  // Shards (the Slurm array's tasks run `handbench run --shard K/N`), then
+  // the merge.
+  const ExperimentSpec spec = ParseExperiment(
+      ParseYamlString(text, testing::SourcePath("tests/experiments/x.yaml")), MakeBuiltinPlugins());
+  for (int k = 1; k <= 2; ++k) {
+    RunOptions o;
+    o.out_dir = dir.File("shards");
+    o.shard_k = k;
+    o.shard_n = 2;
+    o.progress = false;
+    std::ostringstream log;
+    RunExperiment(spec, MakeBuiltinPlugins(), MakeTrialSource(), MakeModelSource(), o, log);
+  }
+  std::ostringstream log;
+  EXPECT_EQ(HashByTrial(Records(MergeRun(spec, MakeBuiltinPlugins(), dir.File("shards"), log))), one);
   // A second experiment in the same directory with one more method reuses
   // the data files: its new tasks hash the trial read back from them.
   const std::string more = Experiment("jobs", std::string(kGood) + kBad, "11", "",
                                       "  - {name: dlt, plugin: dlt}\n"
                                       "  - {name: robust, plugin: robust_triangulation, num_threads: 1}\n"
                                       "  - {name: dlt2, plugin: dlt, min_cameras: 3}\n");
-  const auto reused = HashByTrial(Records(RunExp(more, dir.File("j1"), 2)));
+  const std::string merged = RunExp(more, dir.File("j1"), 2);
+  const auto reused = HashByTrial(Records(merged));
   EXPECT_EQ(reused, one);
+  // /trials/<id> of the merged file and of every data file carry it too.
+  const ResultFile f = ResultFile::Open(merged);
+  for (const auto& [trial, h] : one) EXPECT_EQ(f.ReadTrialDataHash(trial), h);
+  int data_files = 0;
+  for (const auto& e : fs::directory_iterator(dir.File("j1/data"))) {
+    const ResultFile d = ResultFile::Open(e.path().string());
+    for (const std::string& trial : d.TrialIds()) EXPECT_EQ(d.ReadTrialDataHash(trial), one.at(trial));
+    ++data_files;
+  }
+  EXPECT_EQ(data_files, 4);  // 2 trials x 2 detectors
 }
 
 TEST(CompareRuns, DetectorRunsOnTheSameDataPairAllTrialsAndEqualOneRunWithBoth) {
