@@ -177,7 +177,7 @@ MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& ba
   const std::map<std::string, TrialHash> bh = TrialHashes(baseline_run, nn);
 
   MergedRunRecords out;
-  std::vector<std::string> only_new, only_baseline, unchecked, mismatched;
+  std::vector<std::string> only_new, only_baseline, unchecked, unchecked_ids, mismatched;
   const TaskRecord* mismatch_new = nullptr;
   const TaskRecord* mismatch_baseline = nullptr;
   for (const auto& [trial, h] : nh) {
@@ -189,7 +189,10 @@ MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& ba
     if (h.hash.empty() || it->second.hash.empty()) {
       unchecked.push_back(StrCat(trial, " (no task of ", h.hash.empty() ? nn : bn,
                                  " loaded its data: all failed)"));
-    } else if (h.hash != it->second.hash) {
+      unchecked_ids.push_back(trial);
+      continue;
+    }
+    if (h.hash != it->second.hash) {
       mismatched.push_back(StrCat(trial, " (", h.hash, " in ", nn, ", ", it->second.hash, " in ",
                                   bn, ")"));
       if (mismatch_new == nullptr) {
@@ -240,7 +243,7 @@ MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& ba
   }
 
   std::set<std::string> shared(out.shared_trials.begin(), out.shared_trials.end());
-  for (const std::string& u : unchecked) shared.insert(u.substr(0, u.find(' ')));
+  shared.insert(unchecked_ids.begin(), unchecked_ids.end());
   std::map<TaskKey, const TaskRecord*> merged;
   for (const TaskRecord& r : baseline_run.records)
     if (shared.count(r.trial_id)) merged.emplace(KeyOf(r), &r);

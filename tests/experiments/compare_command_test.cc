@@ -317,6 +317,50 @@ TEST(CompareRuns, AFileWithoutTrialHashesMustBeRerun) {
   EXPECT_FALSE(fs::exists(dir.File("cmp/table2.md")));
 }
 
+TaskRecord Record(const std::string& id, const std::string& trial, const std::string& detector,
+                  const std::string& method, const std::string& hash,
+                  const std::string& status = "ok", const std::string& sweep_label = "") {
+  TaskRecord r;
+  r.id = id;
+  r.trial_id = trial;
+  r.detector = detector;
+  r.method = method;
+  r.trial_data_hash = hash;
+  r.status = status;
+  r.sweep_label = sweep_label;
+  return r;
+}
+
+TEST(MergeRunRecords, RecordLevelRules) {
+  const std::string h1 = "0123456789abcdef", h2 = "fedcba9876543210";
+  RunRecords a{"a.h5", {Record("t1", "s01", "d1", "dlt", h1), Record("t2", "s02", "d1", "dlt", "",
+                                                                    "failed")},
+               "v1"};
+  RunRecords b{"b.h5", {Record("t3", "s01", "d2", "dlt", h1), Record("t4", "s02", "d2", "dlt", h2)},
+               "v1"};
+  // s02 failed everywhere in a.h5 before its data loaded: kept, unchecked, noted.
+  const MergedRunRecords m = MergeRunRecords(a, b);
+  EXPECT_EQ(m.shared_trials, (std::vector<std::string>{"s01"}));
+  EXPECT_EQ(m.records.size(), 4u);
+  EXPECT_THAT(Join(m.notes, "\n"),
+              HasSubstr("could not be checked (their failed tasks are counted as failed): s02 (no "
+                        "task of a.h5 loaded its data: all failed)"));
+  // Two hashes for one trial within a file.
+  RunRecords mixed{"m.h5", {Record("t5", "s01", "d1", "dlt", h1), Record("t6", "s01", "d1", "robust", h2)},
+                   "v1"};
+  EXPECT_THAT(ErrorOf([&] { MergeRunRecords(mixed, b); }),
+              HasSubstr("m.h5: trial s01 has two trial data hashes: " + h1 + " (task t5) and " + h2 +
+                        " (task t6)"));
+  // The same detector label at two sweep points.
+  RunRecords swept{"s.h5", {Record("t7", "s01", "d2", "dlt", h1, "ok", "detectors.0.epe_px=2")}, "v1"};
+  EXPECT_THAT(ErrorOf([&] { MergeRunRecords(swept, b); }),
+              HasSubstr("detector 'd2' is at sweep point 'detectors.0.epe_px=2' in s.h5 and '' in b.h5"));
+  // Configs that agree: the code that made the data differs.
+  RunRecords other{"o.h5", {Record("t8", "s01", "d3", "dlt", h2)}, "v2"};
+  EXPECT_THAT(ErrorOf([&] { MergeRunRecords(other, b); }),
+              HasSubstr("so the code that made the data differs (o.h5: v2; b.h5: v1)"));
+}
+
 TEST(MergeRun, AddsTrialHashesToTasksRunWithoutThem) {
   testing::TempDir dir;
   const std::string text = Experiment("old_run", kGood);
