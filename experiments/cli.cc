@@ -255,15 +255,21 @@ void AddCompareCommands(CLI::App& app, Action* action) {
       ->required();
   cmd->add_option("-o,--out", o->out_dir, "output directory (docs/reports.md)")->required();
   cmd->add_option("--factor", o->factor,
-                  "what the table compares: method (default: detector when the files' detector "
-                  "sets differ and their method sets are equal, else method)");
+                  "what the table compares: method, detector or a sweep axis path (default: "
+                  "detector when the files' detector sets differ and their method sets are "
+                  "equal, else method)");
   cmd->add_option("--baseline", o->baseline,
-                  "baseline level of the factor (default: BASELINE's compare.baseline)");
+                  "baseline level of the factor (default: BASELINE's compare.baseline for the "
+                  "same factor; detector: BASELINE's first detector)");
   cmd->add_option("--tests", o->tests,
                   "paired tests: paired_t, wilcoxon, bootstrap (default: BASELINE's compare.tests)")
       ->delimiter(',');
-  cmd->add_option("--correction", o->correction, "p-value correction: holm or none")
-      ->capture_default_str();
+  cmd->add_option("--correction", o->correction,
+                  "p-value correction: holm or none (default: BASELINE's compare.correction, "
+                  "else holm)");
+  cmd->add_option("--metrics", o->metrics,
+                  "metric columns by task metric name (default: BASELINE's compare.metrics)")
+      ->delimiter(',');
   cmd->callback([=] {
     *action = [=] { CompareRuns(*new_path, *baseline_path, *o, std::cerr); };
   });

@@ -12,6 +12,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/text_file.h"
+#include "experiments/report_commands.h"
 #include "experiments/experiment.h"
 #include "experiments/yaml_config.h"
 #include "results/report.h"
@@ -163,7 +164,7 @@ std::set<std::string> Methods(const std::vector<TaskRecord>& records) {
 
 void CompareRunsOptions::Check() const {
   if (out_dir.empty()) HB_THROW("compare: -o OUT_DIR is required (the directory the tables go to)");
-  if (correction != "holm" && correction != "none")
+  if (!correction.empty() && correction != "holm" && correction != "none")
     HB_THROW("compare: --correction '", correction, "' is not allowed; use holm or none");
 }
 
@@ -310,8 +311,11 @@ namespace {
 
 // What the compare needs of a file's recorded experiment (all optional).
 struct RecordedCompare {
+  std::string factor = "method";
   std::string baseline;
   std::vector<std::string> tests;
+  std::string correction;
+  std::vector<std::string> metrics;
   std::vector<std::string> methods;
   std::vector<std::string> detectors;
 };
@@ -338,6 +342,13 @@ RecordedCompare ReadRecordedCompare(const ResultFile& file, const RunMetadata& m
     if (const ConfigNode* t = cmp->Find("tests"); t != nullptr && t->IsSequence())
       for (const ConfigNode& item : t->items())
         if (item.IsScalar()) c.tests.push_back(item.scalar());
+    if (const ConfigNode* f = cmp->Find("factor"); f != nullptr && f->IsScalar())
+      c.factor = f->scalar();
+    if (const ConfigNode* k = cmp->Find("correction"); k != nullptr && k->IsScalar())
+      c.correction = k->scalar();
+    if (const ConfigNode* m = cmp->Find("metrics"); m != nullptr && m->IsSequence())
+      for (const ConfigNode& item : m->items())
+        if (item.IsScalar()) c.metrics.push_back(item.scalar());
   }
   c.methods = NamesOf(root.Find("methods"));
   c.detectors = NamesOf(root.Find("detectors"));
@@ -386,38 +397,50 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
   const std::string automatic = ChooseCompareFactor(nr.records, br.records, &factor_reason);
   summary.factor = options.factor.empty() ? automatic : options.factor;
   if (!options.factor.empty()) factor_reason = StrCat("Factor: ", options.factor, " (--factor)");
-  if (options.correction != "none") {
-    HB_THROW("compare: --correction ", options.correction,
-             ": this build's Table II has no multiple-comparison correction; pass --correction "
-             "none (the p-values are then unadjusted, as in handbench report)");
-  }
-  if (summary.factor != "method") {
-    HB_THROW("compare: factor '", summary.factor,
-             "': this build's Table II compares methods only (factor method); ",
-             options.factor.empty() ? "the automatic rule chose it (" + factor_reason +
-                                          "); pass --factor method"
-                                    : std::string("pass --factor method"));
-  }
 
   const RecordedCompare nc = ReadRecordedCompare(new_file, nmeta);
   const RecordedCompare bc = ReadRecordedCompare(baseline_file, bmeta);
   Table2Options t;
+  t.factor = summary.factor;
   t.gc_metric = ChooseGcMetric(merged.records);
-  t.baseline = !options.baseline.empty() ? options.baseline
-               : !bc.baseline.empty()    ? bc.baseline
-                                         : nc.baseline;
-  if (!options.tests.empty()) {
-    t.tests = options.tests;
-  } else if (!bc.tests.empty()) {
-    t.tests = bc.tests;
-  } else {
-    t.tests = {"paired_t"};
+  // The baseline: given; else a recorded one of the same factor; else, for
+  // detectors, the baseline file's first detector.
+  std::string baseline_reason;
+  if (!options.baseline.empty()) {
+    t.baseline = options.baseline;
+    baseline_reason = "--baseline";
+  } else if (bc.factor == t.factor && !bc.baseline.empty()) {
+    t.baseline = bc.baseline;
+    baseline_reason = StrCat(br.name, "'s compare.baseline");
+  } else if (nc.factor == t.factor && !nc.baseline.empty()) {
+    t.baseline = nc.baseline;
+    baseline_reason = StrCat(nr.name, "'s compare.baseline");
+  } else if (t.factor == "detector") {
+    std::set<std::string> names;  // detector names of the baseline file's tasks
+    for (const TaskRecord& r : br.records) names.insert(r.detector.substr(0, r.detector.find('@')));
+    for (const std::string& d : bc.detectors) {
+      if (names.count(d)) {
+        t.baseline = d;
+        break;
+      }
+    }
+    if (t.baseline.empty() && !names.empty()) t.baseline = *names.begin();
+    baseline_reason = StrCat("the first detector of ", br.name);
   }
+  t.tests = !options.tests.empty() ? options.tests
+            : !bc.tests.empty()    ? bc.tests
+                                   : std::vector<std::string>{"paired_t"};
+  t.correction = !options.correction.empty() ? options.correction
+                 : !bc.correction.empty()    ? bc.correction
+                                             : "holm";
+  t.metrics = !options.metrics.empty() ? options.metrics : bc.metrics;
   t.method_order = Union(bc.methods, nc.methods);
   t.detector_order = Union(bc.detectors, nc.detectors);
   const std::string source = StrCat(nr.name, " (new run) and ", br.name, " (baseline run)");
   Table2 table = BuildTable2(merged.records, t, source);
   std::vector<std::string> notes = {factor_reason + "."};
+  if (!baseline_reason.empty())
+    notes.push_back(StrCat("Baseline: ", t.baseline, " (", baseline_reason, ")."));
   for (const std::string& n : merged.notes) notes.push_back(n + ".");
   if (t.gc_metric != "gc_10px")
     notes.push_back("GC column: the tasks have no GC at 10 px (metrics.gc_thresholds_px), so it is " +
@@ -428,10 +451,11 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
   fs::create_directories(options.out_dir, ec);
   if (ec || !fs::is_directory(options.out_dir))
     HB_THROW(options.out_dir, ": cannot create the output directory: ", ec.message());
-  WriteTextFileAtomically(options.out_dir + "/table2.md", Table2Markdown(table));
-  WriteTextFileAtomically(options.out_dir + "/table2.tex", Table2Latex(table));
-  WriteTextFileAtomically(options.out_dir + "/table2.csv", Table2Csv(table));
-  summary.files = {"table2.md", "table2.tex", "table2.csv"};
+  const std::string stem = ReportTableStem(t.factor);
+  summary.files = {stem + ".md", stem + ".tex", stem + ".csv"};
+  WriteTextFileAtomically(options.out_dir + "/" + summary.files[0], Table2Markdown(table));
+  WriteTextFileAtomically(options.out_dir + "/" + summary.files[1], Table2Latex(table));
+  WriteTextFileAtomically(options.out_dir + "/" + summary.files[2], Table2Csv(table));
   summary.notes = notes;
   for (const std::string& n : notes) log << "compare: " << n << "\n";
   log << "compare: wrote " << Join(summary.files, ", ") << " to " << options.out_dir << "\n";

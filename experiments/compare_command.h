@@ -23,18 +23,25 @@ namespace hb {
 
 struct CompareRunsOptions {
   std::string out_dir;  // created if missing
-  // What the table compares: "method" (methods per detector row, as
-  // `handbench report`). "" = the automatic rule (ChooseCompareFactor).
+  // What the table compares: "method" (methods per detector row, Table II),
+  // "detector" (detectors per method row) or a sweep axis path
+  // ("data.anatomy_variation"; results/report.h Table2Options::factor).
+  // "" = the automatic rule (ChooseCompareFactor).
   std::string factor;
-  // The baseline level of the factor; "" = BASELINE.h5's compare.baseline
-  // (else NEW.h5's) for factor "method".
+  // The baseline level of the factor; "" = the recorded compare.baseline of
+  // BASELINE.h5 (else NEW.h5) when that file's compare.factor is the same
+  // factor; for factor "detector" without one, BASELINE.h5's first detector
+  // (its config order) that has tasks.
   std::string baseline;
   // Paired tests: paired_t, wilcoxon, bootstrap; empty = BASELINE.h5's
   // compare.tests (paired_t when it has none).
   std::vector<std::string> tests;
-  // Multiple-comparison correction of the p-values: "holm" or "none". This
-  // build's Table II has none: "holm" is an error saying so.
-  std::string correction = "none";
+  // Multiple-comparison correction of the p-values: "holm" or "none";
+  // "" = BASELINE.h5's compare.correction (holm when it has none).
+  std::string correction;
+  // Metric columns by task metric name (results/report.h MetricColumn);
+  // empty = BASELINE.h5's compare.metrics (the Table II set when it has none).
+  std::vector<std::string> metrics;
   // Throws hb::Error naming an empty out_dir or a correction other than
   // holm / none.
   void Check() const;
@@ -84,8 +91,10 @@ struct CompareSummary {
 };
 
 // `handbench compare NEW.h5 BASELINE.h5 -o DIR`: reads both files, merges
-// (MergeRunRecords), builds Table II and writes DIR/table2.md, .tex and .csv
-// atomically, their source line naming both files. Throws hb::Error for an
+// (MergeRunRecords), builds the table along the factor (BuildTable2) and
+// writes it as `handbench report` does (DIR/table2.{md,tex,csv} for the
+// factor "method", else DIR/comparison_<factor>.{md,tex,csv};
+// ReportTableStem), atomically, its source line naming both files. Throws hb::Error for an
 // unreadable file (naming it), the merge's errors, an unknown factor,
 // baseline or test (listing the known ones), or an unwritable DIR.
 CompareSummary CompareRuns(const std::string& new_path, const std::string& baseline_path,

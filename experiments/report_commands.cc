@@ -931,6 +931,8 @@ void WriteIndex(const Context& ctx, const std::string& dir, const std::string& n
 
 }  // namespace
 
+std::string ReportTableStem(const std::string& factor) { return TableStem(factor); }
+
 Figure GcCurveFigure(const std::vector<GcCurveSummary>& curves, const std::string& detector,
                      const std::vector<std::string>& methods, const std::string& lambda_text) {
   Panel panel;

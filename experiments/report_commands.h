@@ -122,6 +122,12 @@ cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Cam
                     const Observations2D& obs, int t, int c, double lambda,
                     const std::vector<std::string>& caption);
 
+// The stem of the table files a report (and `handbench compare`) writes:
+// "table2" for the factor "method" (Table II), else "comparison_<factor>"
+// with every run of other characters than letters and digits as one '_'
+// ("comparison_detector", "comparison_data_anatomy_variation").
+std::string ReportTableStem(const std::string& factor);
+
 // Writes the whole report. Throws hb::Error for an unreadable results file
 // (naming it), a baseline or method not in the file (naming the known ones),
 // an unknown trial, detector, method or joint named in the options (listing

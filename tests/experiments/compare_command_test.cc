@@ -185,6 +185,37 @@ TEST(CompareRuns, DetectorRunsOnTheSameDataPairAllTrialsAndEqualOneRunWithBoth) 
                                   "equal trial data hashes"),
                         HasSubstr("| good |"), HasSubstr("| bad |")));
   EXPECT_TRUE(fs::exists(dir.File("cmp/table2.tex")));
+
+  // Without --factor the rule picks "detector" (the detector sets differ,
+  // the method sets are equal) with a's first detector as the baseline: the
+  // same table as the one run's report along the detector factor.
+  CompareRunsOptions by_rule;
+  by_rule.out_dir = dir.File("cmp_rule");
+  const CompareSummary r = CompareRuns(b, a, by_rule, log);
+  EXPECT_EQ(r.factor, "detector");
+  EXPECT_EQ(r.files, (std::vector<std::string>{"comparison_detector.md", "comparison_detector.tex",
+                                               "comparison_detector.csv"}));
+  ReportOptions rd;
+  rd.out_dir = dir.File("report_both_detector");
+  rd.factor = "detector";
+  rd.baseline = "good";
+  WriteReportTables(both, rd, rlog);
+  EXPECT_EQ(testing::ReadFile(dir.File("cmp_rule/comparison_detector.csv")),
+            testing::ReadFile(dir.File("report_both_detector/comparison_detector.csv")));
+  const std::string rule_md = testing::ReadFile(dir.File("cmp_rule/comparison_detector.md"));
+  EXPECT_THAT(rule_md,
+              AllOf(HasSubstr("Factor: detector (the rule without --factor: detector when the two "
+                              "files' detector sets differ and their method sets are equal, else "
+                              "method; detectors {bad} vs {good}"),
+                    HasSubstr("Baseline: good (the first detector of a/results.h5)."),
+                    HasSubstr("| dlt |"), HasSubstr("| robust |"), HasSubstr("p Holm")));
+  // --correction none drops the Holm columns.
+  CompareRunsOptions none = by_rule;
+  none.out_dir = dir.File("cmp_none");
+  none.correction = "none";
+  CompareRuns(b, a, none, log);
+  EXPECT_THAT(testing::ReadFile(dir.File("cmp_none/comparison_detector.md")),
+              ::testing::Not(HasSubstr("p Holm")));
   // Deterministic: a second compare gives byte-identical files.
   CompareRunsOptions again = o;
   again.out_dir = dir.File("cmp2");
