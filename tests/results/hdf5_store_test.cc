@@ -10,6 +10,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/trial_hash.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -356,6 +357,66 @@ TEST(ResultFile, RoundTripsJointKindsAndReadsFilesWithout) {
 
 // /meta keeps the experiment as written (`config`) and, in merged results,
 // the effective experiment next to it; files without the latter read as "".
+// The trial data hash (docs/hdf5_schema.md "Trial data hash"): a trial read
+// back hashes as written; records and /trials carry it, and files without it
+// read as "".
+TEST(ResultFile, RoundTripsTrialDataHashesAndReadsFilesWithout) {
+  testing::TempDir dir;
+  const std::string path = dir.File("h.h5");
+  const Trial trial = MakeTrial(2);
+  const std::string hash = TrialDataHashHex(trial, 30);
+  TaskRecord with;
+  with.id = "00000000000000a1";
+  with.trial_id = trial.id;
+  with.detector = "d";
+  with.method = "m";
+  with.status = "ok";
+  with.trial_data_hash = hash;
+  TaskRecord without = with;
+  without.id = "00000000000000a2";
+  without.trial_data_hash.clear();
+  TaskRecord bad = with;
+  bad.id = "00000000000000a3";
+  bad.trial_data_hash = "NOT-A-HASH";
+  {
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"x: 1\n", 7, "v", {}, "results"});
+    f.WriteRig(trial.rig);
+    f.WriteTrial(trial);
+    f.WriteTrialDataHash(trial.id, hash);
+    f.WriteTaskRecord(with);
+    f.WriteTaskRecord(without);
+    f.WriteTaskRecord(bad);
+    try {
+      f.WriteTrialDataHash(trial.id, "abc");
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("trial data hash 'abc' is not 16 lowercase hex digits"));
+    }
+  }
+  const ResultFile f = ResultFile::Open(path);
+  EXPECT_EQ(TrialDataHashHex(f.ReadTrial(trial.id), 30), hash);
+  EXPECT_EQ(f.ReadTrialDataHash(trial.id), hash);
+  EXPECT_EQ(f.ReadTaskRecord(with.id).trial_data_hash, hash);
+  EXPECT_EQ(f.ReadTaskRecord(without.id).trial_data_hash, "");
+  try {
+    f.ReadTaskRecord(bad.id);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path + ": /tasks/00000000000000a3: attribute trial_data_hash = "
+                                           "'NOT-A-HASH'; must be 16 lowercase hex digits"));
+  }
+  // A dataset written without hashes.
+  const std::string old = dir.File("old.h5");
+  {
+    ResultFile o = ResultFile::Create(old);
+    o.WriteMeta({"x: 1\n", 7, "v", {}, "dataset"});
+    o.WriteRig(trial.rig);
+    o.WriteTrial(trial);
+  }
+  EXPECT_EQ(ResultFile::Open(old).ReadTrialDataHash(trial.id), "");
+}
+
 TEST(ResultFile, EffectiveConfigIsOptionalInMeta) {
   testing::TempDir dir;
   const std::string path = dir.File("m.h5");
