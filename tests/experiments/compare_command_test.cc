@@ -314,6 +314,34 @@ TEST(CompareRuns, SameTaskIsKeptOnceAndConflictingTaskIdsAreAnError) {
                     HasSubstr("Rename the detector or the method in the new run")));
 }
 
+// A task missing from the new run (e.g. one trial's task of the new detector
+// was never run): its trial is paired on the intersection in that row, and
+// the table's notes say which trial was dropped.
+TEST(CompareRuns, MissingTasksArePairedOnTheIntersectionWithANote) {
+  testing::TempDir dir;
+  const std::string a = RunExp(Experiment("run_a", kGood), dir.File("a"));
+  const std::string b = RunExp(Experiment("run_b", kBad), dir.File("b"));
+  fs::create_directories(dir.File("partial"));
+  const std::string partial = dir.File("partial/partial.h5");
+  {
+    const ResultFile in = ResultFile::Open(b);
+    ResultFile out = ResultFile::Create(partial);
+    out.WriteMeta(in.ReadMeta());
+    for (const TaskRecord& r : ReadTaskRecords(in))
+      if (!(r.trial_id == "s02_A_1" && r.method == "robust")) out.WriteTaskRecord(r);
+  }
+  CompareRunsOptions o;
+  o.out_dir = dir.File("cmp");
+  std::ostringstream log;
+  const CompareSummary s = CompareRuns(partial, a, o, log);
+  EXPECT_EQ(s.factor, "detector");
+  const std::string md = testing::ReadFile(dir.File("cmp/comparison_detector.md"));
+  EXPECT_THAT(md, AllOf(HasSubstr("paired on the intersection: 1 trials"), HasSubstr("s02_A_1")));
+  // The dlt row still pairs both trials, the robust row one.
+  EXPECT_THAT(md, HasSubstr("| 2 | 0 | 0 |"));
+  EXPECT_THAT(md, HasSubstr("| 1 | 0 | 0 |"));
+}
+
 // Rewrites a results file's task records without their trial data hash,
 // as files written before the hash existed are.
 void StripHashes(const std::string& from, const std::string& to) {
