@@ -2,9 +2,10 @@
 
 // Library side of `handbench compare NEW.h5 BASELINE.h5 -o DIR` and
 // `handbench export-tasks RESULTS.h5 -o tasks.h5` (docs/reports.md
-// "Comparing against a published run"): Table II from the task records of
-// two results files that share trial data, e.g. a new detector's run against
-// a published run, without rerunning the baseline.
+// "Comparing against a published run"): the comparison table (Table II, or
+// along the detector or a sweep axis) from the task records of two results
+// files that share trial data, e.g. a new detector's run against a published
+// run, without rerunning the baseline.
 //
 // The two files' tasks are paired by trial id; that a trial id names the
 // same data in both is proved by the trial data hash every task records
