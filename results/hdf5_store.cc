@@ -833,6 +833,8 @@ void ResultFile::WriteTaskRecord(const TaskRecord& r) {
   WriteNumber<int64_t>(g.get(), "solves", r.solves, path_);
   WriteNumber<int64_t>(g.get(), "solves_not_converged", r.solves_not_converged, path_);
   WriteString(g.get(), "config", r.config_yaml, path_);
+  // Optional: records from files written before trial hashes have none.
+  if (!r.trial_data_hash.empty()) WriteString(g.get(), "trial_data_hash", r.trial_data_hash, path_);
   std::vector<std::string> names;
   std::vector<double> values;
   for (const auto& [n, v] : r.metrics) {
@@ -850,6 +852,30 @@ void ResultFile::WriteTaskRecord(const TaskRecord& r) {
   WriteNumber<double>(g.get(), "wall_seconds", r.wall_seconds, path_);
 }
 
+namespace {
+bool IsHex16(const std::string& s) {
+  return s.size() == 16 && s.find_first_not_of("0123456789abcdef") == std::string::npos;
+}
+}  // namespace
+
+void ResultFile::WriteTrialDataHash(const std::string& trial_id, const std::string& hash) {
+  if (!IsHex16(hash))
+    HB_THROW(path_, ": trial '", trial_id, "': trial data hash '", hash,
+             "' is not 16 lowercase hex digits");
+  Handle g = OpenGroup(file_, TrialPath(trial_id), path_);
+  WriteString(g.get(), "trial_data_hash", hash, path_);
+}
+
+std::string ResultFile::ReadTrialDataHash(const std::string& trial_id) const {
+  Handle g = OpenGroup(file_, TrialPath(trial_id), path_);
+  if (H5Aexists(g.get(), "trial_data_hash") <= 0) return "";
+  const std::string hash = ReadString(g.get(), "trial_data_hash", path_);
+  if (!IsHex16(hash))
+    HB_THROW(path_, ": ", TrialPath(trial_id), ": attribute trial_data_hash = '", hash,
+             "'; must be 16 lowercase hex digits");
+  return hash;
+}
+
 TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   CheckName("task id", task_id);
   Handle g = OpenGroup(file_, "/tasks/" + task_id, path_);
@@ -865,6 +891,12 @@ TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   r.status = ReadString(g.get(), "status", path_);
   r.error = ReadString(g.get(), "error", path_);
   r.config_yaml = ReadString(g.get(), "config", path_);
+  if (H5Aexists(g.get(), "trial_data_hash") > 0) {
+    r.trial_data_hash = ReadString(g.get(), "trial_data_hash", path_);
+    if (!IsHex16(r.trial_data_hash))
+      HB_THROW(path_, ": /tasks/", task_id, ": attribute trial_data_hash = '", r.trial_data_hash,
+               "'; must be 16 lowercase hex digits");
+  }
   const auto names = ReadStrings(g.get(), "metric_names", path_);
   const auto values = ReadDataset<double>(g.get(), "metrics", nullptr, path_);
   if (names.size() != values.size())
