@@ -25,8 +25,15 @@ namespace hb {
 
 struct ReportOptions {
   std::string out_dir;               // created if missing
-  std::string baseline;              // "" = the config's compare.baseline
-  std::vector<std::string> tests;    // empty = the config's compare.tests
+  // The comparison; "" / empty = the config's compare block. The table is
+  // table2.{md,tex,csv} for the factor "method", else
+  // comparison_<factor>.{md,tex,csv}. A factor other than the recorded one
+  // needs its own baseline.
+  std::string factor;                // method, detector or a sweep axis path
+  std::string baseline;              // a level of the factor
+  std::vector<std::string> tests;    // paired_t, wilcoxon, bootstrap
+  std::string correction;            // holm or none
+  std::vector<std::string> metrics;  // task metric names (results/report.h MetricColumn)
   // Joint-angle figure (paper Fig. 4): trial ("" = the first trial id),
   // detector ("" = the first detector label) and joints (coordinate names).
   std::string angles_trial;
@@ -114,6 +121,12 @@ cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Cam
                     const KeypointSet& keypoints, const Reconstruction& rec,
                     const Observations2D& obs, int t, int c, double lambda,
                     const std::vector<std::string>& caption);
+
+// The stem of the table files a report (and `handbench compare`) writes:
+// "table2" for the factor "method" (Table II), else "comparison_<factor>"
+// with every run of other characters than letters and digits as one '_'
+// ("comparison_detector", "comparison_data_anatomy_variation").
+std::string ReportTableStem(const std::string& factor);
 
 // Writes the whole report. Throws hb::Error for an unreadable results file
 // (naming it), a baseline or method not in the file (naming the known ones),

@@ -66,6 +66,11 @@ struct TaskRecord {
   int solves_not_converged = 0;
   bool converged() const { return solves_not_converged == 0; }
   std::string config_yaml;   // the task's effective config
+  // Content hash of the trial's data as the runner loaded it (16 hex digits,
+  // core/trial_hash.h TrialDataHash): equal in two files when a trial id
+  // names the same data, whatever the experiments are called. "" in files
+  // written before it was stored (attribute `trial_data_hash` absent).
+  std::string trial_data_hash;
   // Scalar metrics by name ("gc10", "pixel_mpjpe_mm", "true_mpjpe_hand_mm",
   // ...); units are in the names. A metric that could not be computed is
   // absent and explained in `notes`.
@@ -112,6 +117,14 @@ class ResultFile {
   void WriteTrial(const Trial& trial);
   Trial ReadTrial(const std::string& trial_id) const;
   std::vector<std::string> TrialIds() const;
+
+  // Attribute `trial_data_hash` of /trials/<id> (written after WriteTrial):
+  // the trial's TrialDataHashHex (core/trial_hash.h), as in its tasks'
+  // records. Reading returns "" when the trial has none (datasets, files
+  // written before it existed); a value that is not 16 lowercase hex digits
+  // is an hb::Error naming the file and trial.
+  void WriteTrialDataHash(const std::string& trial_id, const std::string& hash);
+  std::string ReadTrialDataHash(const std::string& trial_id) const;
 
   void WriteObservations(const std::string& trial_id, const std::string& detector,
                          const Observations2D& observations);
