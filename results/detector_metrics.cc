@@ -471,6 +471,7 @@ Figure DetectorLeaderboardFigure(const DetectorLeaderboard& board) {
   bars.y_axis.min = 0;
   bars.x_axis.min = 0.5;
   bars.x_axis.max = static_cast<double>(board.entries.size()) + 0.5;
+  bars.x_axis.tick_step = 1;  // ranks are integers
   bars.legend = "upper left";
   std::vector<std::string> few;
   for (size_t k = 0; k < board.entries.size(); ++k) {
