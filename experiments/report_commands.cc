@@ -941,7 +941,7 @@ std::string Describe(const std::string& file) {
 void WriteIndex(const Context& ctx, const std::string& dir, const std::string& name,
                 const ReportSummary& summary) {
   std::string text = "# Report of " + fs::path(ctx.path).filename().string() + "\n\n";
-  text += StrCat("Written by `handbench report` (docs/reports.md). Comparison of ", ctx.table.level_noun, "s: ",
+  text += StrCat("Written by `handbench report` (docs/reports.md). Comparison of ", ctx.table.levels_noun, ": ",
                  Join(ctx.table.others, ", "), " against the baseline ", ctx.table.baseline, "; tests: ",
                  ctx.table.tests.empty() ? "none" : Join(ctx.table.tests, ", "), ".\n\n## Files\n\n");
   for (const std::string& f : summary.files) text += "- `" + f + "`: " + Describe(f) + "\n";

@@ -371,8 +371,8 @@ std::string HolmAdjustTable(Table2* table) {
   if (parts.empty()) return "";
   return StrCat("p Holm: Holm (1979) step-down adjusted p-values; the family is every p-value of one test "
                 "in this table (", Join(parts, " and "),
-                ": all rows, the Average row included, compared ", table->level_noun,
-                "s and metrics); the uncorrected p is beside each.");
+                ": all rows, the Average row included, compared ", table->levels_noun,
+                " and metrics); the uncorrected p is beside each.");
 }
 
 }  // namespace
@@ -472,7 +472,7 @@ Table2Metric MetricColumn(const std::string& name) {
   if (name.rfind("heldout_", 0) == 0 && !GcThresholdText(name.substr(8)).empty())
     return {name, "held-out GC q(" + GcThresholdText(name.substr(8)) + ", 0.5)", "fraction"};
   if (name.rfind("gc_", 0) == 0) return {name, "GC " + name, "fraction"};
-  for (const char* higher : {"pck", "auc", "auroc"}) {
+  for (const char* higher : {"pck", "auc", "auroc", "detected_share"}) {
     if (name.find(higher) != std::string::npos) return {name, name, "fraction"};
   }
   auto ends = [&name](const std::string& suffix) {
@@ -485,7 +485,7 @@ Table2Metric MetricColumn(const std::string& name) {
   HB_THROW("compare metric '", name,
            "': cannot tell from its name whether lower or higher is better. Understood: names ending in "
            "_mm, _px, _deg, _pct, _m_s2 or _s (an error: lower is better), gc_<d>px and heldout_gc_<d>px, "
-           "and names containing pck, auc or auroc (a fraction: higher is better)");
+           "and names containing pck, auc, auroc or detected_share (a fraction: higher is better)");
 }
 
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
@@ -501,14 +501,17 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
   table.correction = options.correction;
   if (options.factor == "method") {
     table.level_noun = "method";
+    table.levels_noun = "methods";
     table.row_header = "Detector";
     table.row_noun = "detector";
   } else if (options.factor == "detector") {
     table.level_noun = "detector";
+    table.levels_noun = "detectors";
     table.row_header = "Method";
     table.row_noun = "method";
   } else {
     table.level_noun = "value of " + options.factor;
+    table.levels_noun = "values of " + options.factor;
     table.row_header = "Detector / method";
     table.row_noun = "detector / method";
   }
@@ -558,7 +561,7 @@ Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& 
   }
   if (table.others.empty()) {
     HB_THROW(where, ": only the baseline '", options.baseline, "' is in the results: nothing to compare it with. Known ",
-             table.level_noun, "s: ", Join(levels, ", "));
+             table.levels_noun, ": ", Join(levels, ", "));
   }
 
   // Metric columns.
@@ -980,7 +983,7 @@ std::string RowLabel(const Table2Row& row) {
 std::string Caption(const Table2& t) {
   std::string s = t.factor == "method"
                       ? StrCat("Table II: ", Join(t.others, ", "), " against the baseline ", t.baseline, " per detector.")
-                      : StrCat("Comparison of ", t.level_noun, "s: ", Join(t.others, ", "), " against the baseline ",
+                      : StrCat("Comparison of ", t.levels_noun, ": ", Join(t.others, ", "), " against the baseline ",
                                t.baseline, " per ", t.row_noun, ".");
   std::vector<std::string> described;
   for (const Table2Metric& m : t.metrics) {

@@ -56,7 +56,7 @@ struct Table2Metric {
 
 // The column of a task metric by its name: "pixel_mpjpe_mm" -> "MPJPE (mm)",
 // "gc_<d>px" and "heldout_gc_<d>px" -> GC q(d, 0.5) (fraction), names with
-// "pck", "auc" or "auroc" -> fraction, otherwise the unit of the name's
+// "pck", "auc", "auroc" or "detected_share" -> fraction, otherwise the unit of the name's
 // suffix (_mm, _px, _deg, _pct, _m_s2, _s; lower is better). Throws hb::Error
 // for a name whose direction cannot be told from it, saying which names are
 // understood.
@@ -149,6 +149,7 @@ struct Table2 {
   std::string source;  // the results file
   std::string factor = "method";     // Table2Options::factor
   std::string level_noun = "method"; // "method", "detector", or "value of <axis>"
+  std::string levels_noun = "methods"; // its plural: "methods", "detectors", "values of <axis>"
   std::string row_header = "Detector";  // first column: "Detector", "Method" or "Detector / method"
   std::string row_noun = "detector";    // "detector", "method" or "detector / method"
   std::string correction = "holm";

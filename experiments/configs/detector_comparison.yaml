@@ -35,4 +35,4 @@ compare:
   baseline: rtm_hand5
   tests: [paired_t, wilcoxon]
   correction: holm
-  metrics: [pixel_mpjpe_mm, gc_10px, true_mpjpe_hand_mm]
+  metrics: [det_epe_px, det_pck_5px, det_auc_30px, pixel_mpjpe_mm, gc_10px, true_mpjpe_hand_mm]

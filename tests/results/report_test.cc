@@ -631,6 +631,8 @@ TEST(Table2, MetricColumnsByName) {
   EXPECT_EQ(MetricColumn("gc_5px").kind, "fraction");
   EXPECT_EQ(MetricColumn("heldout_gc_10px").header, "held-out GC q(10, 0.5)");
   EXPECT_EQ(MetricColumn("det_pck_5px").kind, "fraction");
+  EXPECT_EQ(MetricColumn("det_agree_detected_share").kind, "fraction");
+  EXPECT_THROW(MetricColumn("det_conf_spearman"), Error);  // which sign is better is not in the name
   EXPECT_EQ(MetricColumn("det_epe_px").kind, "px");
   EXPECT_EQ(MetricColumn("det_epe_px").header, "det_epe (px)");
   EXPECT_EQ(MetricColumn("joint_angle_rmse_deg").kind, "deg");
