@@ -22,6 +22,7 @@ namespace {
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const KinematicModel& Model() { return testing::ShippedArmModel(); }
 
@@ -375,6 +376,45 @@ TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
   MethodInput missing = input;
   missing.model = nullptr;
   EXPECT_THAT(ErrorOf([&] { method.Reconstruct(missing); }), HasSubstr("kinematic model"));
+}
+
+// The gate (gate_median_factor, default 3): confident gross errors the
+// two-stage initialisation contradicts leave the fit, the summary says how
+// many, and the fit is closer to the truth than with the gate off.
+TEST(EndToEndMethod, GateLeavesOutTheDetectionsTheInitialisationContradicts) {
+  Synthetic s = MakeSynthetic(30, 1, false);
+  // 60 confident detections of one camera moved by 40 px (swaps, gross errors).
+  int moved = 0;
+  for (int t = 0; t < 30; t += 3)
+    for (int j = 10; j < 16; ++j) {
+      Detection2D& d = s.observations.at(t, 2, j);
+      d.u += 40;
+      d.confidence = 0.9;
+      ++moved;
+    }
+  const MethodInput input = InputFor(s);
+  auto error = [&](const Reconstruction& r) {
+    double sum = 0;
+    for (int t = 0; t < 30; ++t)
+      for (int j = 0; j < 28; ++j)
+        sum += (r.keypoints_in_world.at(t, j) - s.markers.row(t * 28 + j).transpose()).norm();
+    return sum / (30 * 28);
+  };
+  const Reconstruction gated = EndToEndMethod(EndToEndOptions()).Reconstruct(input);
+  EXPECT_THAT(gated.summary.message, HasSubstr("x median initial error)): "));
+  EXPECT_THAT(gated.summary.message, HasSubstr(" detections left out"));
+  // At least the moved ones (and few others: 1 px noise sits well inside 3 x median).
+  const std::string msg = gated.summary.message;
+  const size_t at = msg.find(" detections left out");
+  const size_t colon = msg.rfind(": ", at);
+  const int dropped = std::stoi(msg.substr(colon + 2));
+  EXPECT_GE(dropped, moved) << msg;
+  EXPECT_LT(dropped, moved + 200) << msg;
+  EndToEndOptions off;
+  off.gate_median_factor = 0;
+  const Reconstruction plain = EndToEndMethod(off).Reconstruct(input);
+  EXPECT_THAT(plain.summary.message, Not(HasSubstr("gate")));
+  EXPECT_LT(error(gated), error(plain)) << gated.summary.message << "\n" << plain.summary.message;
 }
 
 // The plugin with trajectory: mlp (paper F): the same initialisation and
