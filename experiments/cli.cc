@@ -401,7 +401,10 @@ int RunCli(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help) and gives its own codes (106
+    // for a missing required option); every usage error exits with 2
+    // (docs/running.md "Exit status"), --help and --version with 0.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     if (action) action();

@@ -71,7 +71,7 @@ TEST(Cli, UnknownSubcommandsAndFlagsFailClearly) {
   EXPECT_NE(r.status, 0);
   EXPECT_THAT(r.err, HasSubstr("frobnicate"));
   r = RunCliCaptured({"list", "--colour"});
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("--colour"));
   r = RunCliCaptured({});
   EXPECT_NE(r.status, 0);
@@ -120,8 +120,7 @@ TEST(Cli, CompareTwoRunsAndExportTheirTasks) {
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.err, HasSubstr("nope.h5"));
   r = RunCliCaptured({"compare", dir.File("a/results.h5"), dir.File("b/tasks.h5")});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error (docs/running.md), not CLI11's 106
   EXPECT_THAT(r.err, HasSubstr("--out"));
 }
 
