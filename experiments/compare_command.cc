@@ -9,12 +9,10 @@
 #include <set>
 #include <tuple>
 
-#include "core/config.h"
 #include "core/error.h"
 #include "core/text_file.h"
 #include "experiments/report_commands.h"
 #include "experiments/experiment.h"
-#include "experiments/yaml_config.h"
 #include "results/report.h"
 
 namespace hb {
@@ -309,52 +307,6 @@ std::string ChooseCompareFactor(const std::vector<TaskRecord>& new_records,
 
 namespace {
 
-// What the compare needs of a file's recorded experiment (all optional).
-struct RecordedCompare {
-  std::string factor = "method";
-  std::string baseline;
-  std::vector<std::string> tests;
-  std::string correction;
-  std::vector<std::string> metrics;
-  std::vector<std::string> methods;
-  std::vector<std::string> detectors;
-};
-
-std::vector<std::string> NamesOf(const ConfigNode* list) {
-  std::vector<std::string> names;
-  if (list == nullptr || !list->IsSequence()) return names;
-  for (const ConfigNode& item : list->items()) {
-    if (!item.IsMap()) continue;
-    const ConfigNode* n = item.Find("name");
-    if (n != nullptr && n->IsScalar()) names.push_back(n->scalar());
-  }
-  return names;
-}
-
-RecordedCompare ReadRecordedCompare(const ResultFile& file, const RunMetadata& meta) {
-  RecordedCompare c;
-  if (meta.config_yaml.empty()) return c;
-  const ConfigNode root = ParseYamlString(meta.config_yaml, file.path() + ":/meta/config");
-  if (!root.IsMap()) return c;
-  if (const ConfigNode* cmp = root.Find("compare"); cmp != nullptr && cmp->IsMap()) {
-    if (const ConfigNode* b = cmp->Find("baseline"); b != nullptr && b->IsScalar())
-      c.baseline = b->scalar();
-    if (const ConfigNode* t = cmp->Find("tests"); t != nullptr && t->IsSequence())
-      for (const ConfigNode& item : t->items())
-        if (item.IsScalar()) c.tests.push_back(item.scalar());
-    if (const ConfigNode* f = cmp->Find("factor"); f != nullptr && f->IsScalar())
-      c.factor = f->scalar();
-    if (const ConfigNode* k = cmp->Find("correction"); k != nullptr && k->IsScalar())
-      c.correction = k->scalar();
-    if (const ConfigNode* m = cmp->Find("metrics"); m != nullptr && m->IsSequence())
-      for (const ConfigNode& item : m->items())
-        if (item.IsScalar()) c.metrics.push_back(item.scalar());
-  }
-  c.methods = NamesOf(root.Find("methods"));
-  c.detectors = NamesOf(root.Find("detectors"));
-  return c;
-}
-
 // a's names, then b's that a does not have.
 std::vector<std::string> Union(std::vector<std::string> a, const std::vector<std::string>& b) {
   for (const std::string& x : b)
@@ -398,8 +350,8 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
   summary.factor = options.factor.empty() ? automatic : options.factor;
   if (!options.factor.empty()) factor_reason = StrCat("Factor: ", options.factor, " (--factor)");
 
-  const RecordedCompare nc = ReadRecordedCompare(new_file, nmeta);
-  const RecordedCompare bc = ReadRecordedCompare(baseline_file, bmeta);
+  const RecordedConfig nc = ReadRecordedConfig(new_file, nmeta);
+  const RecordedConfig bc = ReadRecordedConfig(baseline_file, bmeta);
   Table2Options t;
   t.factor = summary.factor;
   t.gc_metric = ChooseGcMetric(merged.records);
@@ -417,7 +369,7 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
     baseline_reason = StrCat(nr.name, "'s compare.baseline");
   } else if (t.factor == "detector") {
     std::set<std::string> names;  // detector names of the baseline file's tasks
-    for (const TaskRecord& r : br.records) names.insert(r.detector.substr(0, r.detector.find('@')));
+    for (const TaskRecord& r : br.records) names.insert(DetectorBase(r.detector));
     for (const std::string& d : bc.detectors) {
       if (names.count(d)) {
         t.baseline = d;
@@ -430,9 +382,7 @@ CompareSummary CompareRuns(const std::string& new_path, const std::string& basel
   t.tests = !options.tests.empty() ? options.tests
             : !bc.tests.empty()    ? bc.tests
                                    : std::vector<std::string>{"paired_t"};
-  t.correction = !options.correction.empty() ? options.correction
-                 : !bc.correction.empty()    ? bc.correction
-                                             : "holm";
+  t.correction = !options.correction.empty() ? options.correction : bc.correction;
   t.metrics = !options.metrics.empty() ? options.metrics : bc.metrics;
   t.method_order = Union(bc.methods, nc.methods);
   t.detector_order = Union(bc.detectors, nc.detectors);

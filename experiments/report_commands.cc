@@ -36,20 +36,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// What the file's recorded experiment config says (all optional: a file
-// written without a config still reports with options given explicitly).
-struct RecordedConfig {
-  ConfigNode root;
-  std::string factor = "method";
-  std::string baseline;
-  std::vector<std::string> tests;
-  std::string correction = "holm";
-  std::vector<std::string> metrics;
-  std::vector<std::string> methods;
-  std::vector<std::string> detectors;
-  double confidence_threshold = 0.5;
-};
-
 std::vector<std::string> NamesOf(const ConfigNode* list) {
   std::vector<std::string> names;
   if (list == nullptr || !list->IsSequence()) return names;
@@ -61,9 +47,10 @@ std::vector<std::string> NamesOf(const ConfigNode* list) {
   return names;
 }
 
-RecordedConfig ReadRecordedConfig(const ResultFile& file) {
+}  // namespace
+
+RecordedConfig ReadRecordedConfig(const ResultFile& file, const RunMetadata& meta) {
   RecordedConfig c;
-  const RunMetadata meta = file.ReadMeta();
   if (meta.config_yaml.empty()) return c;
   c.root = ParseYamlString(meta.config_yaml, file.path() + ":/meta/config");
   if (!c.root.IsMap()) return c;
@@ -94,6 +81,8 @@ RecordedConfig ReadRecordedConfig(const ResultFile& file) {
   return c;
 }
 
+namespace {
+
 // The first line of a message, at most 200 characters.
 std::string Short(const std::string& text) {
   std::string s = text.substr(0, text.find('\n'));
@@ -123,18 +112,6 @@ void MakeDir(const std::string& dir) {
   if (ec || !fs::is_directory(dir)) HB_THROW(dir, ": cannot create the output directory: ", ec.message());
 }
 
-// The table files' stem: "table2" for the method table (Table II), else
-// "comparison_<factor>" ("comparison_detector", "comparison_data_anatomy_variation").
-std::string TableStem(const std::string& factor) {
-  if (factor == "method") return "table2";
-  std::string key;
-  for (char ch : factor) {
-    if (std::isalnum(static_cast<unsigned char>(ch))) key += ch;
-    else if (!key.empty() && key.back() != '_') key += '_';
-  }
-  return "comparison_" + key;
-}
-
 // Methods in report order: for a method table the baseline, the compared
 // ones, then the rest; otherwise the experiment's order, then the rest.
 std::vector<std::string> MethodOrder(const std::vector<TaskRecord>& records, const Table2& table,
@@ -161,7 +138,7 @@ std::vector<std::string> DetectorLabels(const std::vector<TaskRecord>& records, 
   std::map<std::string, int> point;
   for (const TaskRecord& r : records) point.emplace(r.detector, r.sweep_point);
   auto rank = [&config](const std::string& label) {
-    const std::string base = label.substr(0, label.find('@'));
+    const std::string base = DetectorBase(label);
     const auto it = std::find(config.detectors.begin(), config.detectors.end(), base);
     return static_cast<size_t>(it - config.detectors.begin());
   };
@@ -203,7 +180,7 @@ Context Load(const std::string& results_path, const ReportOptions& options) {
   Context ctx;
   ctx.path = results_path;
   ctx.file = std::make_unique<ResultFile>(ResultFile::Open(results_path));
-  ctx.config = ReadRecordedConfig(*ctx.file);
+  ctx.config = ReadRecordedConfig(*ctx.file, ctx.file->ReadMeta());
   ctx.records = ReadTaskRecords(*ctx.file);
   const Table2Options table_options = MakeTableOptions(ctx.config, options, ctx.records);
   ctx.table = BuildTable2(ctx.records, table_options, fs::path(results_path).filename().string());
@@ -216,7 +193,7 @@ Context Load(const std::string& results_path, const ReportOptions& options) {
 }
 
 void WriteTables(const Context& ctx, const std::string& dir, ReportSummary* summary) {
-  const std::string stem = TableStem(ctx.table.factor);
+  const std::string stem = ReportTableStem(ctx.table.factor);
   WriteText(dir + "/" + stem + ".md", Table2Markdown(ctx.table));
   WriteText(dir + "/" + stem + ".tex", Table2Latex(ctx.table));
   WriteText(dir + "/" + stem + ".csv", Table2Csv(ctx.table));
@@ -959,7 +936,9 @@ void WriteIndex(const Context& ctx, const std::string& dir, const std::string& n
 
 }  // namespace
 
-std::string ReportTableStem(const std::string& factor) { return TableStem(factor); }
+std::string ReportTableStem(const std::string& factor) {
+  return factor == "method" ? "table2" : "comparison_" + IdentifierKey(factor);
+}
 
 Figure GcCurveFigure(const std::vector<GcCurveSummary>& curves, const std::string& detector,
                      const std::vector<std::string>& methods, const std::string& lambda_text) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/config.h"
 #include "core/data.h"
 #include "core/keypoint_set.h"
 #include "results/plot.h"
@@ -122,10 +123,29 @@ cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Cam
                     const Observations2D& obs, int t, int c, double lambda,
                     const std::vector<std::string>& caption);
 
+// What a results file's recorded experiment config (its /meta `config`,
+// `meta`) says about the comparison and the report's order; all optional: a
+// file written without a config gives these defaults and reports with
+// options given explicitly. `tests` is CompareOptions' default when the
+// config has a compare block without tests, empty without a compare block.
+// Throws hb::Error for a config that is not YAML (naming the file).
+struct RecordedConfig {
+  ConfigNode root;
+  std::string factor = "method";
+  std::string baseline;
+  std::vector<std::string> tests;
+  std::string correction = "holm";
+  std::vector<std::string> metrics;
+  std::vector<std::string> methods;    // the methods' names, in order
+  std::vector<std::string> detectors;  // the detectors' names, in order
+  double confidence_threshold = 0.5;   // metrics.confidence_threshold
+};
+RecordedConfig ReadRecordedConfig(const ResultFile& file, const RunMetadata& meta);
+
 // The stem of the table files a report (and `handbench compare`) writes:
-// "table2" for the factor "method" (Table II), else "comparison_<factor>"
-// with every run of other characters than letters and digits as one '_'
-// ("comparison_detector", "comparison_data_anatomy_variation").
+// "table2" for the factor "method" (Table II), else "comparison_" +
+// IdentifierKey(factor) ("comparison_detector",
+// "comparison_data_anatomy_variation").
 std::string ReportTableStem(const std::string& factor);
 
 // Writes the whole report. Throws hb::Error for an unreadable results file

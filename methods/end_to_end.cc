@@ -860,11 +860,13 @@ ReprojectionObjectiveOptions EndToEndOptions::Objective() const {
 ReprojectionObjectiveOptions EndToEndOptions::ObjectiveFor(const Observations2D& observations,
                                                            const Rig& rig, const KinematicModel& model,
                                                            const ModelFit& init) const {
+  if (!(huber_median_factor > 0)) return Objective();
+  return ObjectiveForInitErrors(ReprojectionErrorsPx(observations, rig, model, init, Objective()));
+}
+
+ReprojectionObjectiveOptions EndToEndOptions::ObjectiveForInitErrors(const std::vector<double>& init_errors_px) const {
   ReprojectionObjectiveOptions o = Objective();
-  if (huber_median_factor > 0) {
-    o.huber_px = AdaptiveHuberPx(ReprojectionErrorsPx(observations, rig, model, init, o),
-                                 huber_median_factor, huber_px);
-  }
+  if (huber_median_factor > 0) o.huber_px = AdaptiveHuberPx(init_errors_px, huber_median_factor, huber_px);
   return o;
 }
 
@@ -898,8 +900,12 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   TwoStageOptions two_stage;
   two_stage.min_confidence = options_.min_confidence;
   const ModelFit init = FitTwoStage(observations, *input.rig, *input.model, two_stage);
-  const ReprojectionObjectiveOptions objective =
-      options_.ObjectiveFor(observations, *input.rig, *input.model, init);
+  // The initial fit's reprojection errors scale both the Huber threshold and the gate.
+  const bool need_init_errors = options_.huber_median_factor > 0 || options_.gate_median_factor > 0;
+  const std::vector<double> init_errors =
+      need_init_errors ? ReprojectionErrorsPx(observations, *input.rig, *input.model, init, options_.Objective())
+                       : std::vector<double>();
+  const ReprojectionObjectiveOptions objective = options_.ObjectiveForInitErrors(init_errors);
   std::string huber_note = StrCat("huber ", objective.huber_px, " px");
   if (options_.huber_median_factor > 0) {
     huber_note = StrCat(huber_note, " (max(", options_.huber_px, ", ", options_.huber_median_factor,
@@ -909,13 +915,10 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   Observations2D gated;
   const Observations2D* fitted = &observations;
   if (options_.gate_median_factor > 0) {
-    const ReprojectionObjectiveOptions plain = options_.Objective();
-    const double gate_px =
-        AdaptiveHuberPx(ReprojectionErrorsPx(observations, *input.rig, *input.model, init, plain),
-                        options_.gate_median_factor, options_.huber_px);
+    const double gate_px = AdaptiveHuberPx(init_errors, options_.gate_median_factor, options_.huber_px);
     int64_t used = 0, dropped = 0;
-    gated = GateDetectionsByReprojection(observations, *input.rig, *input.model, init, plain, gate_px, &used,
-                                         &dropped);
+    gated = GateDetectionsByReprojection(observations, *input.rig, *input.model, init, options_.Objective(),
+                                         gate_px, &used, &dropped);
     fitted = &gated;
     huber_note = StrCat(huber_note, "; gate ", gate_px, " px (max(", options_.huber_px, ", ",
                         options_.gate_median_factor, " x median initial error)): ", dropped, " of ", used,

@@ -209,6 +209,9 @@ struct EndToEndOptions {
   // init's reprojection errors. Throws as ReprojectionErrorsPx.
   ReprojectionObjectiveOptions ObjectiveFor(const Observations2D& observations, const Rig& rig,
                                             const KinematicModel& model, const ModelFit& init) const;
+  // The same from the initial fit's reprojection errors (ReprojectionErrorsPx
+  // with Objective()), when the caller has them already.
+  ReprojectionObjectiveOptions ObjectiveForInitErrors(const std::vector<double>& init_errors_px) const;
   BSplineTrajectoryOptions BSpline() const;
   // The mlp_ fields as MlpTrajectoryOptions.
   MlpTrajectoryOptions Mlp() const;

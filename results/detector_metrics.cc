@@ -148,36 +148,56 @@ void DetectorMetricsOptions::Check() const {
              ". Violated constraint: confidence_bins >= 1");
 }
 
-DetectorMetricsInput GroundTruthMetricsInput(const Rig& rig, const Observations2D& observations,
-                                             const GroundTruth& truth) {
-  const DetectionErrors errors = GroundTruthErrors(rig, observations, truth.keypoints_in_world);
+namespace {
+
+// The metrics input from per-detection errors against a reference: sizes,
+// errors and confidences copied, the occlusion flags checked ([T][C][J] or
+// none; `what` names the caller and the flags' source in the message), and
+// has_reference(t, c, j, i) deciding for each detection whether it has a
+// reference (an error without one is set NaN).
+template <typename HasReference>
+DetectorMetricsInput InputFromErrors(DetectorReference reference, const DetectionErrors& errors,
+                                     const Observations2D& observations,
+                                     const std::vector<uint8_t>& occluded, const std::string& what,
+                                     const HasReference& has_reference) {
   DetectorMetricsInput in;
-  in.reference = DetectorReference::kGroundTruth;
+  in.reference = reference;
   in.num_frames = errors.num_frames;
   in.num_cameras = errors.num_cameras;
   in.num_keypoints = errors.num_keypoints;
   in.has_reference.assign(in.size(), 0);
   in.error_px = errors.values;
   in.confidence = Confidences(observations);
-  if (!truth.occluded.empty()) {
-    if (truth.occluded.size() != in.size())
-      HB_THROW("GroundTruthMetricsInput: the ground truth has ", truth.occluded.size(),
-               " occlusion flags for ", in.num_frames, " frames x ", in.num_cameras, " cameras x ",
-               in.num_keypoints, " keypoints (need 0 or ", in.size(), ")");
-    in.occluded = truth.occluded;
+  if (!occluded.empty()) {
+    if (occluded.size() != in.size())
+      HB_THROW(what, " ", occluded.size(), " occlusion flags for ", in.num_frames, " frames x ",
+               in.num_cameras, " cameras x ", in.num_keypoints, " keypoints (need 0 or ", in.size(), ")");
+    in.occluded = occluded;
   }
   for (int t = 0; t < in.num_frames; ++t)
     for (int c = 0; c < in.num_cameras; ++c)
       for (int j = 0; j < in.num_keypoints; ++j) {
         const size_t i = errors.Index(t, c, j);
-        Eigen::Vector2d q;
-        if (ReferencePixel(rig[c], truth.keypoints_in_world.at(t, j), &q)) {
+        if (has_reference(t, c, j, i)) {
           in.has_reference[i] = 1;
         } else {
-          in.error_px[i] = kNaN;  // a projection off the imager is no reference
+          in.error_px[i] = kNaN;  // a reference off the imager (or none) is no reference
         }
       }
   return in;
+}
+
+}  // namespace
+
+DetectorMetricsInput GroundTruthMetricsInput(const Rig& rig, const Observations2D& observations,
+                                             const GroundTruth& truth) {
+  const DetectionErrors errors = GroundTruthErrors(rig, observations, truth.keypoints_in_world);
+  return InputFromErrors(DetectorReference::kGroundTruth, errors, observations, truth.occluded,
+                         "GroundTruthMetricsInput: the ground truth has",
+                         [&](int t, int c, int j, size_t) {
+                           Eigen::Vector2d q;
+                           return ReferencePixel(rig[c], truth.keypoints_in_world.at(t, j), &q);
+                         });
 }
 
 DetectorMetricsInput AgreementMetricsInput(const Rig& rig, const Observations2D& observations,
@@ -187,32 +207,11 @@ DetectorMetricsInput AgreementMetricsInput(const Rig& rig, const Observations2D&
   std::vector<double> reference_px;
   const DetectionErrors errors =
       AgreementErrors(rig, observations, triangulate, options, &reference_px);
-  DetectorMetricsInput in;
-  in.reference = DetectorReference::kAgreement;
-  in.num_frames = errors.num_frames;
-  in.num_cameras = errors.num_cameras;
-  in.num_keypoints = errors.num_keypoints;
-  in.has_reference.assign(in.size(), 0);
-  in.error_px = errors.values;
-  in.confidence = Confidences(observations);
-  if (!occluded.empty()) {
-    if (occluded.size() != in.size())
-      HB_THROW("AgreementMetricsInput: ", occluded.size(), " occlusion flags for ", in.size(),
-               " detections (need 0 or ", in.size(), ")");
-    in.occluded = occluded;
-  }
-  for (int t = 0; t < in.num_frames; ++t)
-    for (int c = 0; c < in.num_cameras; ++c)
-      for (int j = 0; j < in.num_keypoints; ++j) {
-        const size_t i = errors.Index(t, c, j);
-        const Eigen::Vector2d q(reference_px[2 * i], reference_px[2 * i + 1]);
-        if (q.allFinite() && rig[c].InImage(q)) {
-          in.has_reference[i] = 1;
-        } else {
-          in.error_px[i] = kNaN;
-        }
-      }
-  return in;
+  return InputFromErrors(DetectorReference::kAgreement, errors, observations, occluded,
+                         "AgreementMetricsInput: given", [&](int, int c, int, size_t i) {
+                           const Eigen::Vector2d q(reference_px[2 * i], reference_px[2 * i + 1]);
+                           return q.allFinite() && rig[c].InImage(q);
+                         });
 }
 
 std::vector<KeypointGroup> DetectorKeypointGroups(const KeypointSet& keypoints) {

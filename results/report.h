@@ -174,6 +174,10 @@ struct Table2 {
 Table2 BuildTable2(const std::vector<TaskRecord>& records, const Table2Options& options,
                    const std::string& source = "");
 
+// The detector's name of a record's detector label: the label without its
+// sweep point ("rtm_hand5@p2" -> "rtm_hand5"; "rtm_hand5" as it is).
+std::string DetectorBase(const std::string& label);
+
 // The threshold part of a geometric-consistency metric name as the runner
 // writes it ("gc_10px" -> "10", "gc_2.5px" -> "2.5"); "" for a name that is
 // not "gc_<d>px".
@@ -192,6 +196,12 @@ std::string ChooseGcMetric(const std::vector<TaskRecord>& records);
 std::string Table2Markdown(const Table2& table);
 std::string Table2Latex(const Table2& table);
 std::string Table2Csv(const Table2& table);
+
+// `s` as letters, digits and '_': every run of other characters one '_',
+// none at the ends ("detector / method" -> "detector_method",
+// "data.anatomy_variation" -> "data_anatomy_variation"); for CSV column
+// names, LaTeX labels and file names.
+std::string IdentifierKey(const std::string& s);
 
 // Fixed-point text with `decimals` digits and no "-0" (deterministic, C locale).
 std::string FormatFixed(double value, int decimals);

@@ -10,6 +10,7 @@
 #include <regex>
 
 #include "core/error.h"
+#include "tests/results/four_cameras.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -246,24 +247,7 @@ TEST(DetectorKeypointGroups, HandArmAndFingertipsOfTheBuiltInSets) {
   for (int j : g[2].indices) EXPECT_THAT(KeypointSet::ArmHand28().Name(j), HasSubstr("_tip"));
 }
 
-// Four pinhole cameras around the origin, looking at it.
-Rig FourCameras() {
-  std::vector<Camera> cams;
-  const Eigen::Vector3d centers[4] = {{0, 0, -3}, {3, 0, 0}, {0, 0, 3}, {-3, 0, 0}};
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d z = (-centers[i]).normalized();
-    const Eigen::Vector3d x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
-    const Eigen::Vector3d y = z.cross(x);
-    Eigen::Matrix3d R;
-    R.row(0) = x.transpose();
-    R.row(1) = y.transpose();
-    R.row(2) = z.transpose();
-    cams.emplace_back("c" + std::to_string(i), 640, 480, LensModel::FromName("PINHOLE"),
-                      std::vector<double>{500, 500, 320, 240},
-                      RigidTransform::FromRotationMatrix(R, -R * centers[i]));
-  }
-  return Rig(std::move(cams));
-}
+using testing::FourCameras;
 
 // Linear (DLT) triangulation of every (t, j) with >= 2 detections, world,
 // metres: exact for noise-free detections.

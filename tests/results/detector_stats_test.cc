@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "tests/results/four_cameras.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -142,24 +143,7 @@ TEST(GrossErrorRuns, CountsRunsAlongEachTrack) {
   EXPECT_TRUE(std::isnan(none.mean_run_frames));
 }
 
-// Four pinhole cameras around the origin, looking at it.
-Rig FourCameras() {
-  std::vector<Camera> cams;
-  const Eigen::Vector3d centers[4] = {{0, 0, -3}, {3, 0, 0}, {0, 0, 3}, {-3, 0, 0}};
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d z = (-centers[i]).normalized();
-    const Eigen::Vector3d x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
-    const Eigen::Vector3d y = z.cross(x);
-    Eigen::Matrix3d R;
-    R.row(0) = x.transpose();
-    R.row(1) = y.transpose();
-    R.row(2) = z.transpose();
-    cams.emplace_back("c" + std::to_string(i), 640, 480, LensModel::FromName("PINHOLE"),
-                      std::vector<double>{500, 500, 320, 240},
-                      RigidTransform::FromRotationMatrix(R, -R * centers[i]));
-  }
-  return Rig(std::move(cams));
-}
+using testing::FourCameras;
 
 TEST(AgreementErrors, LeavesEachCameraOutAndComparesWithTheReprojection) {
   const Rig rig = FourCameras();
