@@ -16,9 +16,30 @@ option(HB_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(HB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HB_BUILD_BENCHMARKS "Build the Google Benchmark programs in experiments/bench" ON)
 
+set(HB_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, as -fsanitize takes them (e.g. address,undefined); empty = none")
+option(HB_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+set(HB_TESTS_MATCHING "" CACHE STRING
+    "Build only the tests whose path under tests/ matches this regex (empty = all)")
+
 set(HB_WARNINGS -Wall -Wextra)
 if(HB_WERROR)
   list(APPEND HB_WARNINGS -Werror)
+endif()
+
+# Sanitizers and fuzzing instrument everything we compile (docs/reliability.md);
+# the Debian libraries we link are not instrumented. A sanitizer finding aborts
+# (no recovery), so a test that triggers one fails.
+if(HB_SANITIZE)
+  add_compile_options(-fsanitize=${HB_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${HB_SANITIZE})
+endif()
+if(HB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HB_FUZZ=ON needs clang (libFuzzer): configure with "
+                        "-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
@@ -91,6 +112,9 @@ if(HB_BUILD_TESTS)
        "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
   foreach(src IN LISTS hb_test_srcs)
     file(RELATIVE_PATH rel "${CMAKE_CURRENT_SOURCE_DIR}/tests" "${src}")
+    if(HB_TESTS_MATCHING AND NOT rel MATCHES "${HB_TESTS_MATCHING}")
+      continue()
+    endif()
     get_filename_component(test_dir "${rel}" DIRECTORY)
     get_filename_component(test_name "${rel}" NAME_WE)
     if(test_dir STREQUAL "")
@@ -118,6 +142,35 @@ if(HB_BUILD_TESTS)
     set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/tests")
     gtest_discover_tests(${exe} TEST_PREFIX "${ctest_prefix}${test_name}." DISCOVERY_TIMEOUT 60
                          WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  endforeach()
+endif()
+
+# ---------------------------------------------------------------------------
+# Fuzz targets (libFuzzer), one program per tests/fuzz/*_fuzz.cc, each run by
+# ctest for a fixed number of inputs from its seed corpus tests/fuzz/seeds/<name>
+# (docs/reliability.md says how to run them longer).
+# ---------------------------------------------------------------------------
+set(HB_FUZZ_RUNS 2000 CACHE STRING "Inputs each fuzz target tries when ctest runs it")
+if(HB_FUZZ)
+  file(GLOB hb_fuzz_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/*_fuzz.cc")
+  foreach(src IN LISTS hb_fuzz_srcs)
+    get_filename_component(name "${src}" NAME_WE)
+    add_executable(${name} "${src}" tests/fuzz/fuzz_input.cc)
+    target_compile_options(${name} PRIVATE ${HB_WARNINGS})
+    target_link_libraries(${name} PRIVATE hb_experiments)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_compile_definitions(${name} PRIVATE HB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fuzz")
+    string(REGEX REPLACE "_fuzz$" "" reader "${name}")
+    set(work "${CMAKE_CURRENT_BINARY_DIR}/fuzz/${reader}")
+    # The first corpus folder receives what the fuzzer finds; the seeds stay untouched.
+    add_test(NAME fuzz/${name}
+             COMMAND $<TARGET_FILE:${name}> -runs=${HB_FUZZ_RUNS} -seed=1 -max_len=4096 -timeout=30
+                     -artifact_prefix=${work}/ ${work}/corpus
+                     "${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/seeds/${reader}")
+    set_tests_properties(fuzz/${name} PROPERTIES LABELS fuzz)
+    file(MAKE_DIRECTORY "${work}/corpus")
   endforeach()
 endif()
 

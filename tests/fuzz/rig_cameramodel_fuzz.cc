@@ -1,0 +1,8 @@
+// libFuzzer target: the mrcal .cameramodel reader.
+#include "core/rig_io.h"
+#include "tests/fuzz/fuzz_input.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string path = hb::fuzz::WriteInput(data, size, "cam.cameramodel");
+  return hb::fuzz::ExpectOnlyHbErrors([&] { hb::ReadRig(path, hb::RigFormat::kMrcal); });
+}
