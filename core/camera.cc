@@ -188,7 +188,71 @@ bool Camera::InImage(const Eigen::Vector2d& pixel) const {
          pixel[1] < height_ - 0.5;
 }
 
+namespace {
+
+// Unprojection for the pinhole and OpenCV lens models without mrcal's general
+// solver: the normalised image point (x, y) with distort(x, y) = ((u - cx) /
+// fx, (v - cy) / fy) by Newton's method on OpenCV's distortion (radial
+// rational k1..k6, tangential p1 p2, thin prism s1..s4), started at the
+// distorted point. It returns false, and the caller asks mrcal, when Newton
+// does not reach the residual bound within its iterations or ends where the
+// distortion folds over (det J <= 0: not the physical solution).
+// docs/performance.md "Triangulation" gives the speed; tests/core/camera_test.cc
+// checks it against mrcal_unproject.
+bool UnprojectOpenCv(const std::vector<double>& in, double u, double v, Eigen::Vector3d* ray) {
+  const size_t n = in.size();
+  auto at = [&](size_t i) { return i < n ? in[i] : 0.0; };
+  const double fx = in[0], fy = in[1], cx = in[2], cy = in[3];
+  const double k1 = at(4), k2 = at(5), p1 = at(6), p2 = at(7), k3 = at(8);
+  const double k4 = at(9), k5 = at(10), k6 = at(11);
+  const double s1 = at(12), s2 = at(13), s3 = at(14), s4 = at(15);
+  const double xd = (u - cx) / fx;
+  const double yd = (v - cy) / fy;
+  if (n == 4) {
+    *ray = Eigen::Vector3d(xd, yd, 1);
+    return true;
+  }
+  // Residual bound in normalised units: 1e-15 of the point's size (plus an
+  // absolute floor), i.e. ~1e-12 px for a 2000 px focal length.
+  const double bound = 1e-15 * (1 + std::abs(xd) + std::abs(yd));
+  double x = xd, y = yd;
+  constexpr int kMaxIterations = 30;
+  for (int it = 0; it <= kMaxIterations; ++it) {
+    const double r2 = x * x + y * y;
+    const double a = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double b = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
+    const double da = k1 + r2 * (2 * k2 + r2 * 3 * k3);
+    const double db = k4 + r2 * (2 * k5 + r2 * 3 * k6);
+    const double g = a / b;
+    const double dg = (da * b - a * db) / (b * b);  // d g / d r2
+    const double px = s1 + 2 * s2 * r2;              // d (thin prism x) / d r2
+    const double py = s3 + 2 * s4 * r2;
+    const double fxr = x * g + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) + r2 * (s1 + s2 * r2) - xd;
+    const double fyr = y * g + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y + r2 * (s3 + s4 * r2) - yd;
+    const double j11 = g + 2 * x * x * dg + 2 * p1 * y + 6 * p2 * x + 2 * x * px;
+    const double j12 = 2 * x * y * dg + 2 * p1 * x + 2 * p2 * y + 2 * y * px;
+    const double j21 = 2 * x * y * dg + 2 * p1 * x + 2 * p2 * y + 2 * x * py;
+    const double j22 = g + 2 * y * y * dg + 6 * p1 * y + 2 * p2 * x + 2 * y * py;
+    const double det = j11 * j22 - j12 * j21;
+    if (!(det > 0) || !std::isfinite(fxr) || !std::isfinite(fyr)) return false;
+    if (std::abs(fxr) <= bound && std::abs(fyr) <= bound) {
+      *ray = Eigen::Vector3d(x, y, 1);
+      return true;
+    }
+    if (it == kMaxIterations) break;
+    x -= (j22 * fxr - j12 * fyr) / det;
+    y -= (j11 * fyr - j21 * fxr) / det;
+  }
+  return false;
+}
+
+}  // namespace
+
 Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
+  Eigen::Vector3d fast;
+  if ((lens_.IsOpenCv() || lens_.IsPinhole()) &&
+      UnprojectOpenCv(intrinsics_, pixel[0], pixel[1], &fast))
+    return fast.normalized();
   mrcal_point3_t v;
   const mrcal_point2_t q = {{pixel[0], pixel[1]}};
   if (!mrcal_unproject(&v, &q, 1, &lens_.mrcal(), intrinsics_.data()))

@@ -112,9 +112,11 @@ class Camera {
   // Whether a pixel lies on the imager: -0.5 <= u < width - 0.5, same for v.
   bool InImage(const Eigen::Vector2d& pixel) const;
 
-  // Unit direction in the camera frame of the ray through a pixel (mrcal's
-  // iterative unprojection). Throws hb::Error when mrcal cannot unproject
-  // (e.g. CAHVORE).
+  // Unit direction in the camera frame of the ray through a pixel. Pinhole
+  // and OpenCV models: Newton's method on the distortion (reprojects to the
+  // pixel within ~1e-12 px; mrcal_unproject where it does not converge);
+  // other models: mrcal's iterative unprojection. Throws hb::Error when mrcal
+  // cannot unproject (e.g. CAHVORE).
   Eigen::Vector3d Unproject(const Eigen::Vector2d& pixel) const;
   // The same ray's direction in world (unit).
   Eigen::Vector3d UnprojectToWorld(const Eigen::Vector2d& pixel) const;

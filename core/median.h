@@ -12,16 +12,29 @@
 
 namespace hb {
 
-// Reorders *values (std::nth_element). HB_CHECK-fails on an empty set.
-inline double MedianInPlace(std::vector<double>* values) {
-  HB_CHECK(!values->empty(), "Median of an empty set");
-  const size_t n = values->size();
-  const auto mid = values->begin() + n / 2;
-  std::nth_element(values->begin(), mid, values->end());
+// The median of values[0..n), reordering them: an insertion sort for n <= 8
+// (the triangulation's per-camera weights of an 8-camera rig), std::nth_element
+// otherwise; the value is the same either way. HB_CHECK-fails when n == 0.
+inline double MedianInPlace(double* values, size_t n) {
+  HB_CHECK(n > 0, "Median of an empty set");
+  double* mid = values + n / 2;
+  if (n <= 8) {
+    for (size_t i = 1; i < n; ++i)  // insertion sort
+      for (size_t k = i; k > 0 && values[k] < values[k - 1]; --k)
+        std::swap(values[k], values[k - 1]);
+    return n % 2 == 1 ? *mid : 0.5 * (*(mid - 1) + *mid);
+  }
+  std::nth_element(values, mid, values + n);
   const double upper = *mid;
   if (n % 2 == 1) return upper;
-  const double lower = *std::max_element(values->begin(), mid);
+  const double lower = *std::max_element(values, mid);
   return 0.5 * (lower + upper);
+}
+
+// The same on a vector (reordered).
+inline double MedianInPlace(std::vector<double>* values) {
+  HB_CHECK(!values->empty(), "Median of an empty set");
+  return MedianInPlace(values->data(), values->size());
 }
 
 // The same on a copy.

@@ -1,7 +1,7 @@
 #include "methods/triangulation.h"
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -41,10 +41,6 @@ void AddViewRows(const ConditionedRig& rig, const TriangulationView& v, int row,
 }
 
 // The weighted DLT in the conditioned world (see TriangulatePoint).
-// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's fixed-size
-// JacobiSVD (the singular values are written by compute()); silence it here only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 ConditionedSolution SolveConditioned(const ConditionedRig& rig,
                                      const std::vector<TriangulationView>& views,
                                      const DltThresholds& th) {
@@ -53,14 +49,10 @@ ConditionedSolution SolveConditioned(const ConditionedRig& rig,
 
   // Which views count for the status checks.
   double max_weight = 0;
-  int num_rows = 0;
   for (const TriangulationView& v : views) {
     HB_CHECK(v.camera >= 0 && v.camera < rig.size(), "view of camera ", v.camera,
              " in a rig of ", rig.size());
-    if (v.weight > 0) {
-      max_weight = std::max(max_weight, v.weight);
-      num_rows += 2;
-    }
+    if (v.weight > 0) max_weight = std::max(max_weight, v.weight);
   }
   const double floor = th.relative_weight_floor * max_weight;
   auto counts = [&](const TriangulationView& v) { return v.weight > 0 && v.weight >= floor; };
@@ -86,26 +78,23 @@ ConditionedSolution SolveConditioned(const ConditionedRig& rig,
     return out;
   }
 
-  // The smallest right singular vector of the stacked rows is the point
-  // (homogeneous). Two views fill a fixed 4x4 system (the pairwise hot path).
-  Eigen::Vector4d h;
-  if (num_rows <= 4) {
-    Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
-    int row = 0;
-    for (const TriangulationView& v : views)
-      if (v.weight > 0) AddViewRows(rig, v, row, &a), row += 2;
-    const Eigen::JacobiSVD<Eigen::Matrix4d, Eigen::NoQRPreconditioner> svd(a, Eigen::ComputeFullV);
-    out.singular_values = svd.singularValues();
-    h = svd.matrixV().col(3);
-  } else {
-    Eigen::Matrix<double, Eigen::Dynamic, 4> a(num_rows, 4);
-    int row = 0;
-    for (const TriangulationView& v : views)
-      if (v.weight > 0) AddViewRows(rig, v, row, &a), row += 2;
-    const Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 4>> svd(a, Eigen::ComputeFullV);
-    out.singular_values = svd.singularValues();
-    h = svd.matrixV().col(3);
+  // The smallest right singular vector of the stacked rows A is the point
+  // (homogeneous): the eigenvector of the smallest eigenvalue of A^T A, whose
+  // eigenvalues are the squared singular values. The 4x4 normal equations are
+  // accumulated row by row (no 2N x 4 matrix) and solved by Eigen's
+  // self-adjoint eigensolver, ~2x faster than a JacobiSVD of A; the point
+  // differs from the SVD's by < 1e-9 m (tests/methods/triangulation_test.cc).
+  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  for (const TriangulationView& v : views) {
+    if (!(v.weight > 0)) continue;
+    Eigen::Matrix<double, 2, 4> rows;
+    AddViewRows(rig, v, 0, &rows);
+    normal.noalias() += rows.transpose() * rows;
   }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(normal);
+  const Eigen::Vector4d lambda = eigen.eigenvalues();  // ascending
+  for (int k = 0; k < 4; ++k) out.singular_values(k) = std::sqrt(std::max(lambda(3 - k), 0.0));
+  const Eigen::Vector4d h = eigen.eigenvectors().col(0);
   const Eigen::Vector4d& s = out.singular_values;
   if (!h.allFinite() || !(s(2) >= th.min_singular_value_ratio * s(0)) ||
       !(std::abs(h(3)) >= th.min_homogeneous_w)) {
@@ -127,7 +116,31 @@ ConditionedSolution SolveConditioned(const ConditionedRig& rig,
   out.y = y;
   return out;
 }
-#pragma GCC diagnostic pop
+
+// What the two-view solve needs of one view, computed once per view rather
+// than once per pair: the world ray r, the conditioned camera centre C, the
+// projector I - r r^T and its product with C, and the squared weight.
+struct PairView {
+  Eigen::Vector3d ray;
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d projector;
+  Eigen::Vector3d projected_centre;
+  double weight = 0;
+  double weight_sq = 0;
+};
+
+PairView MakePairView(const ConditionedRig& rig, const TriangulationView& v) {
+  PairView p;
+  const Eigen::Matrix3d& R = rig.R(v.camera);
+  p.ray = R.transpose() * v.ray_in_cam;
+  // Conditioned camera centres: R Y + t = 0  <=>  Y = -R^T t.
+  p.centre = -(R.transpose() * rig.t_conditioned(v.camera));
+  p.projector = Eigen::Matrix3d::Identity() - p.ray * p.ray.transpose();
+  p.projected_centre = p.projector * p.centre;
+  p.weight = v.weight;
+  p.weight_sq = v.weight * v.weight;
+  return p;
+}
 
 // Inhomogeneous two-view DLT (H&Z 2004, 12.2, "inhomogeneous method") in the
 // conditioned world. With the unit rows of AddViewRows, the residuals are the
@@ -135,35 +148,27 @@ ConditionedSolution SolveConditioned(const ConditionedRig& rig,
 // closest to both rays: sum_i w_i^2 (I - r_i r_i^T) (Y - C_i) = 0 with r_i the
 // world ray and C_i the conditioned camera centre, a 3x3 solve. It is ~40x
 // cheaper than a 4x4 SVD, which matters because it runs for every pair.
-ConditionedSolution SolvePairConditioned(const ConditionedRig& rig, const TriangulationView& a,
-                                         const TriangulationView& b, const DltThresholds& th) {
+// `min_sin` is sin(min(th.min_ray_angle_rad, pi/2)).
+ConditionedSolution SolvePairConditioned(const PairView& a, const PairView& b,
+                                         const DltThresholds& th, double min_sin) {
   ConditionedSolution out;
   const double max_weight = std::max(a.weight, b.weight);
   const double floor = th.relative_weight_floor * max_weight;
   out.num_views = (a.weight > 0 && a.weight >= floor) + (b.weight > 0 && b.weight >= floor);
   if (out.num_views < 2) return out;  // min_views applies to the point, not to a pair
 
-  const Eigen::Vector3d ra = rig.R(a.camera).transpose() * a.ray_in_cam;
-  const Eigen::Vector3d rb = rig.R(b.camera).transpose() * b.ray_in_cam;
-  if (ra.cross(rb).norm() < std::sin(std::min(th.min_ray_angle_rad, kHalfPi))) {
+  if (a.ray.cross(b.ray).norm() < min_sin) {
     out.status = PointStatus::kDegenerate;
     return out;
   }
-  // Conditioned camera centres: R Y + t = 0  <=>  Y = -R^T t.
-  const Eigen::Vector3d ca = -(rig.R(a.camera).transpose() * rig.t_conditioned(a.camera));
-  const Eigen::Vector3d cb = -(rig.R(b.camera).transpose() * rig.t_conditioned(b.camera));
-  const double wa = a.weight * a.weight;
-  const double wb = b.weight * b.weight;
-  const Eigen::Matrix3d pa = Eigen::Matrix3d::Identity() - ra * ra.transpose();
-  const Eigen::Matrix3d pb = Eigen::Matrix3d::Identity() - rb * rb.transpose();
-  const Eigen::Matrix3d m = wa * pa + wb * pb;
-  const Eigen::Vector3d rhs = wa * (pa * ca) + wb * (pb * cb);
+  const Eigen::Matrix3d m = a.weight_sq * a.projector + b.weight_sq * b.projector;
+  const Eigen::Vector3d rhs = a.weight_sq * a.projected_centre + b.weight_sq * b.projected_centre;
   const Eigen::Vector3d y = m.ldlt().solve(rhs);
   if (!y.allFinite()) {
     out.status = PointStatus::kDegenerate;
     return out;
   }
-  if (!((y - ca).dot(ra) > 0) || !((y - cb).dot(rb) > 0)) {
+  if (!((y - a.centre).dot(a.ray) > 0) || !((y - b.centre).dot(b.ray) > 0)) {
     out.status = PointStatus::kBehindCamera;
     return out;
   }
@@ -172,6 +177,7 @@ ConditionedSolution SolvePairConditioned(const ConditionedRig& rig, const Triang
   return out;
 }
 
+double MinSin(const DltThresholds& th) { return std::sin(std::min(th.min_ray_angle_rad, kHalfPi)); }
 
 }  // namespace
 
@@ -220,7 +226,8 @@ TriangulationResult TriangulatePoint(const ConditionedRig& rig,
 TriangulationResult TriangulatePair(const ConditionedRig& rig, const TriangulationView& a,
                                     const TriangulationView& b, const DltThresholds& thresholds) {
   HB_CHECK(a.camera >= 0 && a.camera < rig.size() && b.camera >= 0 && b.camera < rig.size());
-  const ConditionedSolution s = SolvePairConditioned(rig, a, b, thresholds);
+  const ConditionedSolution s =
+      SolvePairConditioned(MakePairView(rig, a), MakePairView(rig, b), thresholds, MinSin(thresholds));
   TriangulationResult out;
   out.status = s.status;
   out.num_views = s.num_views;
@@ -311,24 +318,46 @@ RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
     }
   }
 
+  // Buffers reused from point to point (per thread): this runs once per
+  // keypoint and frame, and allocation was a tenth of its time.
+  struct Scratch {
+    std::vector<PairView> pair_views;
+    std::vector<std::pair<int, int>> pairs;
+    std::vector<Eigen::Vector3d> pair_points;
+    std::vector<double> distances, sorted;
+    std::vector<double> camera_pair_weights;  // [camera][its pairs], n - 1 slots each
+    std::vector<int> camera_pair_counts;
+    std::vector<TriangulationView> weighted;
+  };
+  thread_local Scratch scratch;
+  Scratch& sc = scratch;
+
   // 1. Pairwise DLTs, in the conditioned world.
-  std::vector<std::pair<int, int>> pairs;
-  std::vector<Eigen::Vector3d> pair_points;
+  sc.pair_views.clear();
+  for (const TriangulationView& v : views) {
+    HB_CHECK(v.camera >= 0 && v.camera < rig.size(), "view of camera ", v.camera,
+             " in a rig of ", rig.size());
+    sc.pair_views.push_back(MakePairView(rig, v));
+  }
+  const double min_sin = MinSin(params.thresholds);
+  sc.pairs.clear();
+  sc.pair_points.clear();
   bool any_behind = false;
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
       if (!(views[a].weight > 0 && views[b].weight > 0)) continue;
       ++out.num_pairs;
       const ConditionedSolution s =
-          SolvePairConditioned(rig, views[a], views[b], params.thresholds);
+          SolvePairConditioned(sc.pair_views[a], sc.pair_views[b], params.thresholds, min_sin);
       if (s.status == PointStatus::kValid) {
-        pairs.emplace_back(a, b);
-        pair_points.push_back(s.y);
+        sc.pairs.emplace_back(a, b);
+        sc.pair_points.push_back(s.y);
       } else if (s.status == PointStatus::kBehindCamera) {
         any_behind = true;
       }
     }
   }
+  const std::vector<std::pair<int, int>>& pairs = sc.pairs;
   out.num_valid_pairs = static_cast<int>(pairs.size());
   if (pairs.empty()) {
     out.final.status = any_behind ? PointStatus::kBehindCamera : PointStatus::kDegenerate;
@@ -337,30 +366,41 @@ RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
 
   // 2. Geometric median of the pairwise points (conditioned units).
   // 1e-8 rig scales (~10 nm): far below any sigma, and half the iterations of 1e-10.
-  const GeometricMedianResult median = GeometricMedian(pair_points, {}, 1e-8, 200);
+  const GeometricMedianResult median = GeometricMedian(sc.pair_points, {}, 1e-8, 200);
   out.median_iterations = median.iterations;
   out.median_converged = median.converged;
-  std::vector<double> distances(pairs.size());
+  sc.distances.resize(pairs.size());
   for (size_t k = 0; k < pairs.size(); ++k)
-    distances[k] = (pair_points[k] - median.median).norm();
+    sc.distances[k] = (sc.pair_points[k] - median.median).norm();
   double sigma = params.sigma_m / rig.scale_m();
   if (params.spread_factor > 0) {
-    std::vector<double> sorted = distances;
-    sigma = std::max(sigma, params.spread_factor * MedianInPlace(&sorted));
+    sc.sorted = sc.distances;
+    sigma = std::max(sigma, params.spread_factor * MedianInPlace(&sc.sorted));
   }
   out.sigma_m = sigma * rig.scale_m();
 
   // 3.-4. Pair weights, then per camera the median of its pairs' weights.
-  std::vector<std::vector<double>> per_camera(n);
+  const int slots = std::max(n - 1, 1);
+  sc.camera_pair_weights.resize(static_cast<size_t>(n) * slots);
+  sc.camera_pair_counts.assign(n, 0);
+  auto add_weight = [&](int camera, double w) {
+    sc.camera_pair_weights[static_cast<size_t>(camera) * slots + sc.camera_pair_counts[camera]++] =
+        w;
+  };
   for (size_t k = 0; k < pairs.size(); ++k) {
-    const double d = distances[k] / sigma;
+    const double d = sc.distances[k] / sigma;
     const double w = std::exp(-d * d);
-    per_camera[pairs[k].first].push_back(w);
-    per_camera[pairs[k].second].push_back(w);
+    add_weight(pairs[k].first, w);
+    add_weight(pairs[k].second, w);
   }
-  std::vector<TriangulationView> weighted = views;
+  std::vector<TriangulationView>& weighted = sc.weighted;
+  weighted = views;
   for (int c = 0; c < n; ++c) {
-    out.camera_weights[c] = per_camera[c].empty() ? 0.0 : MedianInPlace(&per_camera[c]);
+    const int count = sc.camera_pair_counts[c];
+    out.camera_weights[c] =
+        count == 0 ? 0.0
+                   : MedianInPlace(sc.camera_pair_weights.data() + static_cast<size_t>(c) * slots,
+                                   count);
     weighted[c].weight = views[c].weight * out.camera_weights[c];
   }
 

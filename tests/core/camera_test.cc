@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <random>
@@ -12,6 +14,10 @@
 
 #include "core/error.h"
 #include "tests/testing.h"
+
+extern "C" {
+#include <mrcal/mrcal.h>
+}
 
 namespace hb {
 namespace {
@@ -165,6 +171,50 @@ TEST(Camera, ProjectUnprojectRoundTrip) {
     }
   }
   RecordProperty("max_ray_error_rad", StrCat(max_ray_error));
+}
+
+// Camera::Unproject's own Newton solve for the pinhole and OpenCV models
+// against mrcal_unproject, over a grid of pixels covering the whole imager
+// (corners included, where the distortion is largest), for each OpenCV model
+// with distortions of the size real calibrations have (the second OPENCV8 is
+// the flir8-like preset's 6 mm lens, synthetic/rigs.cc; OPENCV12 adds thin
+// prism terms).
+TEST(Camera, OpenCvUnprojectionAgreesWithMrcal) {
+  const std::vector<std::pair<std::string, std::vector<double>>> models = {
+      {"PINHOLE", {}},
+      {"OPENCV4", {-0.21, 0.08, 0.001, -0.0007}},
+      {"OPENCV5", {-0.28, 0.11, -0.0004, 0.0012, 0.03}},
+      {"OPENCV8", {-0.21, 0.08, 0.001, -0.0007, -0.01, 0.05, 0.01, 0.002}},
+      {"OPENCV8", {-0.118, 0.092, 0.0004, -0.0003, -0.014, 0.012, -0.004, 0.0008}},
+      {"OPENCV12", {-0.3, 0.1, 0.001, -0.001, 0.02, 0.02, 0.01, 0.003, 0.002, -0.001,
+                    -0.0015, 0.0008}}};
+  double max_reprojection_px = 0, max_angle_rad = 0;
+  for (const auto& [name, distortions] : models) {
+    SCOPED_TRACE(name);
+    std::vector<double> in = {1180, 1175, 1027.1, 770.4};
+    in.insert(in.end(), distortions.begin(), distortions.end());
+    const LensModel lens = LensModel::FromName(name);
+    const Camera cam(name, 2048, 1536, lens, in, RigidTransform());
+    for (int iy = 0; iy <= 30; ++iy)
+      for (int ix = 0; ix <= 40; ++ix) {
+        const Eigen::Vector2d q(-0.5 + 2048.0 * ix / 40, -0.5 + 1536.0 * iy / 30);
+        const Eigen::Vector3d ray = cam.Unproject(q);
+        mrcal_point3_t v;
+        const mrcal_point2_t mq = {{q[0], q[1]}};
+        ASSERT_TRUE(mrcal_unproject(&v, &mq, 1, &lens.mrcal(), in.data()));
+        const Eigen::Vector3d reference = Eigen::Vector3d(v.x, v.y, v.z).normalized();
+        const double reprojection = (cam.ProjectFromCamera(ray) - q).norm();
+        const double angle = std::atan2(ray.cross(reference).norm(), ray.dot(reference));
+        EXPECT_LT(reprojection, 1e-9) << "pixel " << q.transpose();
+        EXPECT_LT(angle, 1e-9) << "pixel " << q.transpose();
+        max_reprojection_px = std::max(max_reprojection_px, reprojection);
+        max_angle_rad = std::max(max_angle_rad, angle);
+      }
+  }
+  RecordProperty("max_reprojection_px", StrCat(max_reprojection_px));
+  RecordProperty("max_angle_to_mrcal_rad", StrCat(max_angle_rad));
+  std::printf("fast unprojection: max reprojection %.3g px, max angle to mrcal %.3g rad\n",
+              max_reprojection_px, max_angle_rad);
 }
 
 TEST(Camera, GradientsOfModelWithoutThemIsAnError) {

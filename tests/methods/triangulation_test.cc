@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <atomic>
+#include <cstdio>
 #include <random>
 
 #include "core/error.h"
@@ -222,6 +223,52 @@ TEST(TriangulatePoint, NoisyErrorWithinFirstOrderBound) {
   // leaves room for the DLT's small suboptimality and never fails by chance.
   EXPECT_GT(ratio, 0.8);
   EXPECT_LT(ratio, 1.25);
+}
+
+// TriangulatePoint solves the 4x4 normal equations A^T A by an eigensolver;
+// the reference here stacks the same weighted, conditioned 2N x 4 rows (H&Z
+// 2004, 12.2) and takes the SVD's smallest right singular vector. Noisy views
+// with unequal weights, 2 to 8 cameras: the points agree within 1e-9 m and
+// the singular values within 1e-6 of the largest.
+TEST(TriangulatePoint, NormalEquationsAgreeWithTheSvdOfTheStackedRows) {
+  const Eigen::Vector3d target(0.3, -0.2, 1.0);
+  const Rig rig = RingRig(target);
+  const ConditionedRig conditioned(rig);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 2.0);
+  std::uniform_real_distribution<double> weight(0.2, 1.0);
+  double max_point_m = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p = RandomPointNear(target, &rng);
+    const int num_views = 2 + i % 7;
+    std::vector<TriangulationView> views;
+    for (int c = 0; c < num_views; ++c) {
+      const Eigen::Vector2d q = rig[c].Project(p) + Eigen::Vector2d(noise(rng), noise(rng));
+      views.push_back({c, rig[c].Unproject(q), weight(rng)});
+    }
+    Eigen::MatrixXd a(2 * num_views, 4);
+    for (int k = 0; k < num_views; ++k) {
+      const TriangulationView& v = views[k];
+      const Eigen::Vector3d u1 = v.ray_in_cam.unitOrthogonal();
+      const Eigen::Vector3d u2 = v.ray_in_cam.cross(u1);
+      const Eigen::Matrix3d& R = conditioned.R(v.camera);
+      const Eigen::Vector3d& t = conditioned.t_conditioned(v.camera);
+      a.row(2 * k) << v.weight * (u1.transpose() * R), v.weight * u1.dot(t);
+      a.row(2 * k + 1) << v.weight * (u2.transpose() * R), v.weight * u2.dot(t);
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+    const Eigen::Vector4d h = svd.matrixV().col(3);
+    const Eigen::Vector3d reference = conditioned.ToWorld(h.head<3>() / h(3));
+    const TriangulationResult r = TriangulatePoint(conditioned, views);
+    ASSERT_EQ(r.status, PointStatus::kValid);
+    const double d = (r.point_in_world - reference).norm();
+    EXPECT_LT(d, 1e-9) << "views " << num_views;
+    max_point_m = std::max(max_point_m, d);
+    for (int k = 0; k < 4; ++k)
+      EXPECT_NEAR(r.singular_values(k), svd.singularValues()(k), 1e-6 * svd.singularValues()(0));
+  }
+  RecordProperty("max_point_difference_m", std::to_string(max_point_m));
+  std::printf("normal equations vs SVD: max point difference %.3g m\n", max_point_m);
 }
 
 TEST(TriangulatePoint, WeightsPullTowardTheHeavierViews) {
