@@ -53,12 +53,12 @@ endfunction()
 
 hb_library(hb_core DIRS core core/calibration
   LINKS PUBLIC Eigen3::Eigen Ceres::ceres mrcal::mrcal mujoco::mujoco
-        opencv_core opencv_imgproc opencv_calib3d
+        opencv_core opencv_imgproc opencv_calib3d opencv_aruco opencv_imgcodecs opencv_videoio
         PRIVATE tomlplusplus::tomlplusplus hb_version)
 hb_library(hb_detectors DIRS detectors LINKS PUBLIC hb_core PRIVATE nlohmann_json::nlohmann_json)
 hb_library(hb_methods DIRS methods LINKS PUBLIC hb_core Ceres::ceres)
 hb_library(hb_synthetic DIRS synthetic
-  LINKS PUBLIC hb_core OpenGL::EGL opencv_imgcodecs opencv_videoio opencv_aruco)
+  LINKS PUBLIC hb_core OpenGL::EGL)
 hb_library(hb_results DIRS results
   LINKS PUBLIC hb_core hdf5::hdf5 hdf5::hdf5_cpp Boost::headers PRIVATE PkgConfig::CAIRO)
 hb_library(hb_experiments DIRS experiments

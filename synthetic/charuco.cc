@@ -29,6 +29,17 @@ const OptionFields<CharucoBoardOptions>& CharucoBoardOptions::Fields() {
   return *f;
 }
 
+BoardOptions CharucoBoardOptions::Calibration() const {
+  BoardOptions b;
+  b.type = "charuco";
+  b.squares_x = squares_x;
+  b.squares_y = squares_y;
+  b.square_m = square_m;
+  b.marker_m = marker_m;
+  b.dictionary = dictionary;
+  return b;
+}
+
 void CharucoBoardOptions::Check() const {
   Fields().Check(*this);
   if (!(marker_m < square_m))

@@ -4,7 +4,7 @@
 // model, with their ground truth (docs/synthetic.md "Renders"), for testing
 // ChArUco detection and camera calibration against truth.
 //
-// How: OpenCV draws the board (synthetic/aruco_adapter.h) as a texture with a
+// How: OpenCV draws the board (core/calibration/aruco_adapter.h) as a texture with a
 // white margin; each output pixel is rendered by inverse mapping: the rays of
 // supersample x supersample sub-pixel points (camera frame, from
 // synthetic/lens_rays.h: mrcal unprojections every ray_grid_px pixels,
@@ -26,7 +26,8 @@
 
 #include "core/camera.h"
 #include "core/options.h"
-#include "synthetic/aruco_adapter.h"
+#include "core/calibration/aruco_adapter.h"
+#include "core/calibration/board.h"
 
 namespace hb {
 
@@ -44,6 +45,10 @@ struct CharucoBoardOptions {
   // Throws "CharucoBoardOptions::field = value. Violated constraint: rule".
   void Check() const;
   static const OptionFields<CharucoBoardOptions>& Fields();
+  // The board as core/calibration describes it (its geometry, without the
+  // texture): corner k of BoardOptions::Corners() is ChArUco corner id k, at
+  // corners_in_board()[k] - (square_m, square_m, 0).
+  BoardOptions Calibration() const;
 };
 
 // How one view is rendered.

@@ -1,4 +1,4 @@
-#include "synthetic/aruco_adapter.h"
+#include "core/calibration/aruco_adapter.h"
 
 #include <opencv2/aruco.hpp>
 #include <opencv2/aruco/charuco.hpp>

@@ -1,0 +1,142 @@
+// Calibration against truth (docs/calibration.md "Tests"): true corners of a
+// board moved in front of the flir8 rig, plus pixel noise, calibrated by
+// core/calibration; and the failure cases.
+
+#include "core/calibration/calibrate.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <iostream>
+
+#include "core/calibration/diagnostics.h"
+#include "core/error.h"
+#include "synthetic/calibration_scene.h"
+#include "synthetic/rigs.h"
+#include "tests/testing.h"
+
+namespace hb {
+namespace {
+
+struct Scene {
+  SyntheticRig truth;
+  BoardObservations observations;
+};
+
+Scene MakeScene(int frames, double noise_px, uint64_t seed = 1) {
+  Scene s;
+  s.truth = MakeRig(RigPresetOptions());
+  CalibrationSceneOptions o;
+  o.frames = frames;
+  o.noise_px = noise_px;
+  o.seed = seed;
+  const BoardOptions board;  // the paper's 7x5 board, 110 mm squares
+  const auto poses = CalibrationBoardPoses(s.truth.rig, board, s.truth.target_in_world, o);
+  s.observations = ProjectBoardViews(s.truth.rig, board, poses, o);
+  return s;
+}
+
+// Compares a calibration with the truth (camera poses relative to camera 0);
+// prints the largest errors.
+void ExpectMatchesTruth(const Rig& truth, const Rig& fit) {
+  ASSERT_EQ(truth.size(), fit.size());
+  double focal = 0, centre = 0, position = 0, rotation = 0;
+  const RigidTransform truth_world_from_0 = truth[0].cam_from_world().Inverse();
+  const RigidTransform fit_world_from_0 = fit[0].cam_from_world().Inverse();
+  for (size_t c = 0; c < truth.size(); ++c) {
+    const std::vector<double>& t = truth[c].intrinsics();
+    const std::vector<double>& e = fit[c].intrinsics();
+    SCOPED_TRACE(truth[c].name());
+    EXPECT_NEAR(e[0] / t[0], 1, 0.002) << "fx " << e[0] << " vs " << t[0];
+    EXPECT_NEAR(e[1] / t[1], 1, 0.002) << "fy " << e[1] << " vs " << t[1];
+    EXPECT_NEAR(e[2], t[2], 2.0) << "cx";
+    EXPECT_NEAR(e[3], t[3], 2.0) << "cy";
+    const RigidTransform t_c_from_0 = truth[c].cam_from_world() * truth_world_from_0;
+    const RigidTransform e_c_from_0 = fit[c].cam_from_world() * fit_world_from_0;
+    const Eigen::Vector3d t_pos = t_c_from_0.Inverse().t();
+    const Eigen::Vector3d e_pos = e_c_from_0.Inverse().t();
+    EXPECT_LT((t_pos - e_pos).norm(), 0.002) << "position " << e_pos.transpose() << " vs "
+                                             << t_pos.transpose();
+    const double angle_deg =
+        Eigen::AngleAxisd(t_c_from_0.R().transpose() * e_c_from_0.R()).angle() * 180 / M_PI;
+    EXPECT_LT(angle_deg, 0.1) << "rotation";
+    focal = std::max({focal, std::abs(e[0] / t[0] - 1), std::abs(e[1] / t[1] - 1)});
+    centre = std::max({centre, std::abs(e[2] - t[2]), std::abs(e[3] - t[3])});
+    position = std::max(position, (t_pos - e_pos).norm());
+    rotation = std::max(rotation, angle_deg);
+  }
+  std::cout << "worst of " << truth.size() << " cameras: focal " << 100 * focal << "%, principal point "
+            << centre << " px, position " << 1000 * position << " mm, rotation " << rotation
+            << " deg\n";
+}
+
+TEST(Calibrate, TrueCornersWithNoiseRecoverTheFlir8Rig) {
+  const double noise = 0.15;
+  const Scene s = MakeScene(150, noise);
+  CalibrationOptions options;
+  const CalibrationResult r = Calibrate(s.observations, options);
+  ExpectMatchesTruth(s.truth.rig, r.rig);
+  // mrcal's RMS is over the 2D error norm: about sqrt(2) * sigma, a bit less
+  // for the fitted degrees of freedom.
+  EXPECT_NEAR(r.rms_px, noise, 0.1 * noise) << r.rms_px;
+  for (const CameraFit& f : r.cameras) {
+    EXPECT_GT(f.views, 5) << f.name;
+    EXPECT_LT(f.rms_px, 2 * noise) << f.name;
+  }
+  const std::string report = CalibrationReportMarkdown(s.observations, r);
+  EXPECT_NE(report.find("| cam"), std::string::npos) << report;
+}
+
+TEST(Calibrate, WorldFrameFromAChosenCamera) {
+  const Scene s = MakeScene(60, 0.2);
+  CalibrationOptions options;
+  options.world_camera = s.observations.cameras[3];
+  const CalibrationResult r = Calibrate(s.observations, options);
+  const RigidTransform c3 = r.rig[3].cam_from_world();
+  EXPECT_LT(c3.t().norm(), 1e-9);
+  EXPECT_LT(c3.r().norm(), 1e-9);
+}
+
+TEST(Calibrate, ACameraThatNeverSeesTheBoardIsNamed) {
+  Scene s = MakeScene(40, 0.2);
+  for (BoardView& v : s.observations.views[5]) v.grid.clear();
+  const std::string error = hb::testing::ErrorOf([&] { Calibrate(s.observations, CalibrationOptions()); });
+  EXPECT_NE(error.find("camera " + s.observations.cameras[5] + " sees the"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("0 usable view"), std::string::npos) << error;
+}
+
+TEST(Calibrate, TooFewViewsIsAnError) {
+  const Scene s = MakeScene(6, 0.2);
+  CalibrationOptions options;
+  options.min_views = 5;
+  const std::string error = hb::testing::ErrorOf([&] { Calibrate(s.observations, options); });
+  EXPECT_NE(error.find("at least 5 are needed"), std::string::npos) << error;
+}
+
+TEST(Calibrate, ADisconnectedCameraGraphNamesTheCamerasCutOff) {
+  Scene s = MakeScene(80, 0.2);
+  // Camera 7 keeps only the frames no other camera sees... make them disjoint:
+  // drop camera 7's views wherever another camera sees the board.
+  BoardObservations& o = s.observations;
+  for (int f = 0; f < o.NumFrames(); ++f) {
+    bool others = false;
+    for (int c = 0; c < 7; ++c) others |= !o.views[c][f].empty();
+    if (others) o.views[7][f].grid.clear();
+  }
+  // Give camera 7 views of its own (copies of frames only it sees, if too few, of camera 6's).
+  for (int f = 0; f < o.NumFrames(); ++f)
+    if (!o.views[6][f].empty()) {
+      o.frame_names.push_back("extra" + o.frame_names[f]);
+      for (int c = 0; c < 8; ++c) o.views[c].push_back(c == 7 ? o.views[6][f] : BoardView{});
+    }
+  o.image_sizes[7] = o.image_sizes[6];
+  const std::string error = hb::testing::ErrorOf([&] { Calibrate(o, CalibrationOptions()); });
+  EXPECT_NE(error.find("not connected: camera(s) " + o.cameras[7] + " never see"),
+            std::string::npos)
+      << error;
+}
+
+}  // namespace
+}  // namespace hb
