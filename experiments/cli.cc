@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/rig_io.h"
+#include "experiments/calibrate_command.h"
 #include "experiments/commands.h"
 #include "experiments/compare_command.h"
 #include "experiments/confidence_fit.h"
@@ -185,6 +186,19 @@ void AddRunCommands(CLI::App& app, Action* action, int* status) {
   synth->add_option("--render-every", render->every_nth_frame, "render every N-th frame")
       ->capture_default_str();
   synth->callback([=] { *action = [=] { SynthCommand(*y_config, *y_out, *render, std::cerr); }; });
+}
+
+void AddCalibrateCommand(CLI::App& app, Action* action) {
+  auto config = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate",
+      "Calibrate a camera rig from ChArUco or checkerboard recordings (or corners.vnl) with "
+      "mrcal; writes .cameramodel files, calibration.toml, calibration.yml and a report "
+      "(docs/calibration.md)");
+  cmd->add_option("CONFIG", *config, "calibration config (YAML, docs/calibration.md)")->required();
+  cmd->add_option("-o,--out", *out, "output directory")->required();
+  cmd->callback([=] { *action = [=] { RunCalibrate(*config, *out, std::cout); }; });
 }
 
 void AddReportCommand(CLI::App& app, Action* action) {
@@ -375,6 +389,7 @@ int RunCli(int argc, char** argv) {
   int status = 0;
   AddRunCommands(app, &action, &status);
   AddReportCommand(app, &action);
+  AddCalibrateCommand(app, &action);
   AddCompareCommands(app, &action);
   AddDetectorStatsCommand(app, &action);
   AddConfidenceFitCommand(app, &action);

@@ -39,8 +39,8 @@ struct CameraFit {
   int views = 0;          // board views used
   int corners = 0;        // corner observations used
   int outliers = 0;       // of them, marked outliers by mrcal
-  double rms_px = 0;      // RMS reprojection error of the inliers (norm of the 2D error)
-  double worst_px = 0;    // largest inlier reprojection error
+  double rms_px = 0;      // RMS reprojection error of the inliers, per coordinate (mrcal's definition)
+  double worst_px = 0;    // largest inlier reprojection error (2D norm)
   double coverage = 0;    // fraction of a 10x10 grid of image cells with a corner
   double tilt_range_deg = 0;  // spread of the board's tilt to the optical axis over the views
 };
@@ -56,7 +56,7 @@ struct CornerResidual {
 struct CalibrationResult {
   Rig rig;                          // calibrated cameras in the chosen world frame, metres
   std::vector<CameraFit> cameras;   // per camera
-  double rms_px = 0;                // mrcal's RMS over every inlier measurement
+  double rms_px = 0;                // mrcal's RMS over the inliers, per coordinate
   int outliers = 0;                 // total outlier corners
   int frames_used = 0;              // frames with at least one usable view
   std::vector<double> board_warp;   // mrcal's calobject_warp (x2, y2), metres; empty if not solved

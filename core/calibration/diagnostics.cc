@@ -70,7 +70,7 @@ void FillDiagnostics(const BoardObservations& obs, const std::vector<std::vector
     f.name = obs.cameras[c];
     f.views = static_cast<int>(std::count(usable[c].begin(), usable[c].end(), true));
     const int inliers = f.corners - f.outliers;
-    f.rms_px = inliers > 0 ? std::sqrt(sum2[c] / inliers) : 0;
+    f.rms_px = inliers > 0 ? std::sqrt(sum2[c] / (2.0 * inliers)) : 0;  // per coordinate, as mrcal
     f.coverage = std::count(cells[c].begin(), cells[c].end(), true) / 100.0;
     if (!tilts_deg[c].empty()) {
       const auto [lo, hi] = std::minmax_element(tilts_deg[c].begin(), tilts_deg[c].end());

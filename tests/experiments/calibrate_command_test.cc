@@ -1,0 +1,158 @@
+// `handbench calibrate` end to end on corners.vnl (docs/calibration.md), its
+// config errors, the corners.vnl format, and the recording failure cases.
+
+#include "experiments/calibrate_command.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "core/calibration/config.h"
+#include "core/rig_io.h"
+#include "experiments/yaml_config.h"
+#include "synthetic/calibration_scene.h"
+#include "synthetic/rigs.h"
+#include "tests/testing.h"
+
+namespace hb {
+namespace {
+
+namespace fs = std::filesystem;
+using hb::testing::ErrorOf;
+using hb::testing::ReadFile;
+using hb::testing::TempDir;
+using hb::testing::WriteFile;
+
+BoardObservations FlirCorners(int frames, size_t cameras, double noise_px) {
+  SyntheticRig truth = MakeRig(RigPresetOptions());
+  std::vector<Camera> keep(truth.rig.cameras().begin(), truth.rig.cameras().begin() + cameras);
+  const Rig rig(keep);
+  CalibrationSceneOptions o;
+  o.frames = frames;
+  o.noise_px = noise_px;
+  o.seed = 7;
+  const BoardOptions board;
+  return ProjectBoardViews(rig, board, CalibrationBoardPoses(rig, board, truth.target_in_world, o), o);
+}
+
+std::string CornersConfig(const BoardObservations& obs, const std::string& extra = "") {
+  std::ostringstream os;
+  os << "board: {type: charuco, squares_x: 7, squares_y: 5, square_m: 0.11, marker_m: 0.08}\n"
+     << "corners: corners.vnl\n"
+     << "cameras:\n";
+  for (int c = 0; c < obs.NumCameras(); ++c)
+    os << "  - {name: " << obs.cameras[c] << ", image_size: [" << obs.image_sizes[c].x() << ", "
+       << obs.image_sizes[c].y() << "]}\n";
+  os << extra;
+  return os.str();
+}
+
+TEST(CornersVnl, RoundTripsTheObservations) {
+  const BoardObservations obs = FlirCorners(20, 3, 0.2);
+  TempDir dir;
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  std::vector<std::string> globs;
+  for (const std::string& c : obs.cameras) globs.push_back(CornersVnlGlob(c));
+  const BoardObservations back =
+      ReadCornersVnl(dir.File("corners.vnl"), obs.board, obs.cameras, globs, obs.image_sizes);
+  // Frames that no camera sees are not written.
+  int seen = 0, compared = 0;
+  for (int f = 0; f < obs.NumFrames(); ++f) {
+    bool any = false;
+    for (int c = 0; c < obs.NumCameras(); ++c) any |= !obs.views[c][f].empty();
+    if (!any) continue;
+    ASSERT_LT(seen, back.NumFrames());
+    EXPECT_EQ(back.frame_names[seen], obs.frame_names[f]);
+    for (int c = 0; c < obs.NumCameras(); ++c) {
+      ASSERT_EQ(back.views[c][seen].grid.size(), obs.views[c][f].grid.size());
+      for (size_t k = 0; k < obs.views[c][f].grid.size(); ++k) {
+        const Eigen::Vector3d& a = obs.views[c][f].grid[k];
+        const Eigen::Vector3d& b = back.views[c][seen].grid[k];
+        EXPECT_EQ(a.z() > 0, b.z() > 0);
+        if (a.z() > 0) {
+          EXPECT_LT((a - b).norm(), 1e-6);
+          ++compared;
+        }
+      }
+    }
+    ++seen;
+  }
+  EXPECT_EQ(seen, back.NumFrames());
+  EXPECT_GT(compared, 100);
+}
+
+TEST(CornersVnl, AWrongSquareCountIsAnErrorNamingBoth) {
+  const BoardObservations obs = FlirCorners(10, 2, 0.2);
+  TempDir dir;
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  BoardOptions wrong;
+  wrong.squares_x = 8;
+  const std::string error = ErrorOf([&] {
+    ReadCornersVnl(dir.File("corners.vnl"), wrong, obs.cameras,
+                   {CornersVnlGlob(obs.cameras[0]), CornersVnlGlob(obs.cameras[1])}, obs.image_sizes);
+  });
+  EXPECT_NE(error.find("has 24 corner rows; the 8x5 charuco board"), std::string::npos) << error;
+  EXPECT_NE(error.find("has 28"), std::string::npos) << error;
+}
+
+TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
+  const BoardObservations obs = FlirCorners(60, 4, 0.15);
+  TempDir dir;
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  WriteFile(dir.File("calib.yaml"), CornersConfig(obs, "solve: {world_camera: cam1}\n"));
+  std::ostringstream log;
+  const CalibrationResult r = RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+  EXPECT_NE(log.str().find("RMS reprojection error"), std::string::npos) << log.str();
+  for (const std::string f : {"calibration.toml", "calibration.yml", "report.md",
+                              "residual_histograms.png", "residual_fields.png", "coverage.png",
+                              "cameramodels/cam0.cameramodel"})
+    EXPECT_TRUE(fs::exists(dir.File("out/" + f))) << f;
+  const Rig back = ReadRig(dir.File("out/cameramodels"));
+  ASSERT_EQ(back.size(), 4u);
+  EXPECT_LT(back[1].cam_from_world().t().norm(), 1e-9) << "world = cam1";
+  EXPECT_NEAR(back[2].intrinsics()[0], r.rig[2].intrinsics()[0], 1e-6);
+  const Rig toml = ReadRig(dir.File("out/calibration.toml"));
+  EXPECT_LT((toml[3].CenterInWorld() - r.rig[3].CenterInWorld()).norm(), 1e-6);
+  const std::string report = ReadFile(dir.File("out/report.md"));
+  EXPECT_NE(report.find("| cam3 |"), std::string::npos) << report;
+  EXPECT_NE(report.find("residual_fields.png"), std::string::npos) << report;
+}
+
+TEST(CalibrateCommand, ConfigErrorsNameTheFileAndLine) {
+  TempDir dir;
+  WriteFile(dir.File("a.yaml"), "board: {squares_x: 7, sqare_m: 0.1}\ncameras: [{name: a, video: a.mp4}]\n");
+  std::string error = ErrorOf([&] { RunCalibrate(dir.File("a.yaml"), dir.File("out"), std::cout); });
+  EXPECT_NE(error.find("a.yaml:1"), std::string::npos) << error;
+  EXPECT_NE(error.find("sqare_m"), std::string::npos) << error;
+  WriteFile(dir.File("b.yaml"), "cameras:\n  - {name: a}\n");
+  error = ErrorOf([&] { RunCalibrate(dir.File("b.yaml"), dir.File("out"), std::cout); });
+  EXPECT_NE(error.find("b.yaml:2"), std::string::npos) << error;
+  EXPECT_NE(error.find("exactly one of video or images"), std::string::npos) << error;
+}
+
+TEST(CalibrateCommand, AnUnreadableVideoIsNamed) {
+  TempDir dir;
+  WriteFile(dir.File("a.mp4"), "not a video");
+  WriteFile(dir.File("c.yaml"), "cameras:\n  - {name: a, video: a.mp4}\n  - {name: b, video: a.mp4}\n");
+  const std::string error = ErrorOf([&] { RunCalibrate(dir.File("c.yaml"), dir.File("out"), std::cout); });
+  EXPECT_NE(error.find("camera a: "), std::string::npos) << error;
+  EXPECT_NE(error.find("a.mp4"), std::string::npos) << error;
+}
+
+TEST(CalibrateCommand, UnsynchronisedFrameCountsAreAnError) {
+  TempDir dir;
+  const cv::Mat grey(48, 64, CV_8UC1, cv::Scalar(128));
+  fs::create_directories(dir.File("a"));
+  fs::create_directories(dir.File("b"));
+  for (int i = 0; i < 3; ++i) cv::imwrite(dir.File("a/" + std::to_string(i) + ".png"), grey);
+  for (int i = 0; i < 2; ++i) cv::imwrite(dir.File("b/" + std::to_string(i) + ".png"), grey);
+  WriteFile(dir.File("c.yaml"), "cameras:\n  - {name: a, images: a}\n  - {name: b, images: b}\n");
+  const std::string error = ErrorOf([&] { RunCalibrate(dir.File("c.yaml"), dir.File("out"), std::cout); });
+  EXPECT_NE(error.find("not synchronised: a has 3 frames"), std::string::npos) << error;
+  EXPECT_NE(error.find("b has 2"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace hb
