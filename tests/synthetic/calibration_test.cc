@@ -13,6 +13,9 @@
 #include "core/calibration/diagnostics.h"
 #include "core/error.h"
 #include "synthetic/calibration_scene.h"
+#include "synthetic/charuco.h"
+#include "core/calibration/detect.h"
+#include <chrono>
 #include "synthetic/rigs.h"
 #include "tests/testing.h"
 
@@ -86,6 +89,59 @@ TEST(Calibrate, TrueCornersWithNoiseRecoverTheFlir8Rig) {
   }
   const std::string report = CalibrationReportMarkdown(s.observations, r);
   EXPECT_NE(report.find("| cam"), std::string::npos) << report;
+}
+
+// Rendered ChArUco images (distortion, blur, pixel noise) through an 8-camera
+// ring, corners detected by OpenCV, then calibrated: the whole chain.
+TEST(Calibrate, RenderedCharucoImagesRecoverAnEightCameraRing) {
+  RigPresetOptions ro;
+  ro.preset = "ring";
+  ro.width = 800;
+  ro.height = 600;
+  ro.focal_px = 560;
+  ro.radius_m = 1.4;
+  ro.height_m = 1.2;
+  ro.lens_model = "OPENCV8";
+  const SyntheticRig truth = MakeRig(ro);
+  CharucoBoardOptions bo;
+  bo.pixels_per_square = 60;
+  const CharucoBoard charuco(bo);
+  const BoardOptions board = bo.Calibration();
+  CalibrationSceneOptions so;
+  so.frames = 40;
+  so.spread_m = 0.2;
+  so.seed = 3;
+  // Board poses in our frame; the renderer's board frame is OpenCV's, one square off.
+  const std::vector<RigidTransform> poses =
+      CalibrationBoardPoses(truth.rig, board, truth.target_in_world, so);
+  const RigidTransform ours_from_opencv(Eigen::Vector3d::Zero(),
+                                        Eigen::Vector3d(-bo.square_m, -bo.square_m, 0));
+  CharucoRenderOptions render;
+  render.supersample = 2;
+  render.ray_grid_px = 4;
+  render.blur_sigma_px = 0.7;
+  render.noise_sigma = 2.0;
+  const BoardDetector detector(board);
+  // True views give the names and sizes, and say which cameras see the board
+  // at all (only those are rendered, to keep the test fast).
+  BoardObservations obs = ProjectBoardViews(truth.rig, board, poses, so);
+  const auto start = std::chrono::steady_clock::now();
+  int rendered = 0;
+  for (size_t f = 0; f < poses.size(); ++f)
+    for (size_t c = 0; c < truth.rig.size(); ++c) {
+      if (obs.views[c][f].empty()) continue;
+      ++rendered;
+      render.seed = f * 100 + c;
+      const CharucoView view = charuco.Render(truth.rig[c], poses[f] * ours_from_opencv, render);
+      obs.views[c][f] = detector.Detect(view.image, 8);
+    }
+  std::cout << "rendered and detected " << rendered << " views in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+            << " s\n";
+  const CalibrationResult r = Calibrate(obs, CalibrationOptions());
+  ExpectMatchesTruth(truth.rig, r.rig);
+  std::cout << "RMS " << r.rms_px << " px, " << r.outliers << " outliers\n";
+  EXPECT_LT(r.rms_px, 0.3);
 }
 
 TEST(Calibrate, WorldFrameFromAChosenCamera) {
