@@ -14,6 +14,42 @@ namespace hb {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// Largest distance between the corners and the homography fitted from board
+// positions (in the given order) to them, pixels.
+double HomographyError(const std::vector<cv::Point2f>& corners,
+                       const std::vector<cv::Point2f>& board_xy) {
+  const cv::Mat H = cv::findHomography(board_xy, corners);
+  if (H.empty()) return 1e300;
+  std::vector<cv::Point2f> fitted;
+  cv::perspectiveTransform(board_xy, fitted, H);
+  double worst = 0;
+  for (size_t k = 0; k < fitted.size(); ++k) worst = std::max(worst, cv::norm(fitted[k] - corners[k]));
+  return worst;
+}
+
+// order[m] = our corner index of the m-th corner OpenCV returned: row-major
+// (CornersX per row), or transposed; empty when neither layout fits.
+std::vector<int> ChessboardOrder(const std::vector<cv::Point2f>& corners, const BoardOptions& b) {
+  constexpr double kMaxHomographyErrorPx = 5;
+  std::vector<int> rows, transposed;
+  std::vector<cv::Point2f> rows_xy, transposed_xy;
+  for (int m = 0; m < b.NumCorners(); ++m) {
+    rows.push_back(m);
+    rows_xy.emplace_back(m % b.CornersX(), m / b.CornersX());
+    const int j = m / b.CornersY(), i = m % b.CornersY();
+    transposed.push_back(i * b.CornersX() + j);
+    transposed_xy.emplace_back(j, i);
+  }
+  const double e_rows = HomographyError(corners, rows_xy);
+  const double e_transposed = HomographyError(corners, transposed_xy);
+  if (std::min(e_rows, e_transposed) > kMaxHomographyErrorPx) return {};
+  return e_rows <= e_transposed ? rows : transposed;
+}
+
+}  // namespace
+
 BoardDetector::BoardDetector(const BoardOptions& board) : board_(board) {
   board_.Check();
   if (board_.IsCharuco())
@@ -34,13 +70,34 @@ BoardView BoardDetector::Detect(const cv::Mat& image, int min_corners) const {
   } else {
     std::vector<cv::Point2f> corners;
     const cv::Size size(board_.CornersX(), board_.CornersY());
-    if (!cv::findChessboardCornersSB(gray, size, corners,
-                                     cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
-      return view;
-    // findChessboardCornersSB uses the same convention as ours: (0,0) is the
-    // centre of the top-left pixel.
+    // OpenCV's corner convention is ours: (0,0) is the centre of the top-left
+    // pixel. findChessboardCorners + cornerSubPix first (0.1 s on a 1088x1920
+    // image), findChessboardCornersSB when it fails (3-4 s there). Either may
+    // return the grid transposed (CornersX rows of CornersY), and OpenCV 4.6's
+    // SB sometimes returns a grid no homography fits (seen on the Pose2Sim
+    // images, depending on the image detected before): ChessboardOrder takes
+    // the layout a homography fits, or rejects the view.
+    std::vector<int> order;
+    if (cv::findChessboardCorners(gray, size, corners,
+                                  cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      // Search window: about a third of the smallest corner spacing, 2-11 px.
+      double spacing = 1e300;
+      for (size_t k = 1; k < corners.size(); ++k)
+        spacing = std::min<double>(spacing, cv::norm(corners[k] - corners[k - 1]));
+      const int half = std::clamp(static_cast<int>(spacing / 3), 2, 11);
+      cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 0.01));
+      order = ChessboardOrder(corners, board_);
+    }
+    if (order.empty()) {
+      corners.clear();
+      if (cv::findChessboardCornersSB(gray, size, corners,
+                                      cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY))
+        order = ChessboardOrder(corners, board_);
+    }
+    if (order.empty()) return view;
     for (size_t k = 0; k < corners.size(); ++k)
-      grid[k] = Eigen::Vector3d(corners[k].x, corners[k].y, 1);
+      grid[order[k]] = Eigen::Vector3d(corners[k].x, corners[k].y, 1);
   }
   view.grid = std::move(grid);
   if (view.Count() < min_corners) view.grid.clear();
