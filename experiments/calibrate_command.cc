@@ -165,13 +165,23 @@ CalibrationResult RunCalibrate(const std::string& config_path, const std::string
   if (config.corners.empty()) WriteCornersVnl(obs, (fs::path(out_dir) / "corners.vnl").string());
   const CalibrationResult r = Calibrate(obs, config.solve);
   WriteRig(r.rig, (fs::path(out_dir) / "cameramodels").string(), RigFormat::kMrcal);
-  WriteRig(r.rig, (fs::path(out_dir) / "calibration.toml").string(), RigFormat::kToml);
+  std::vector<std::string> written = {"cameramodels/"};
+  const LensModel& lens = r.rig[0].lens();
+  if (lens.IsOpenCv() || lens.IsPinhole()) {
+    WriteRig(r.rig, (fs::path(out_dir) / "calibration.toml").string(), RigFormat::kToml);
+    written.push_back("calibration.toml");
+  } else {
+    log << "calibration.toml not written: it holds OpenCV's lens models only, not "
+        << lens.Name() << "\n";
+  }
   WriteRig(r.rig, (fs::path(out_dir) / "calibration.yml").string(), RigFormat::kOpenCvYaml);
+  written.push_back("calibration.yml");
+  written.push_back("report.md");
   const std::vector<std::string> figures = WriteCalibrationFigures(obs, r, out_dir);
   WriteTextFileAtomically((fs::path(out_dir) / "report.md").string(),
                           CalibrationReportMarkdown(obs, r, figures));
   PrintSummary(r, log);
-  log << "wrote " << out_dir << "/{cameramodels/, calibration.toml, calibration.yml, report.md}\n";
+  log << "wrote " << out_dir << "/{" << Join(written, ", ") << "}\n";
   return r;
 }
 

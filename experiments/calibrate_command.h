@@ -5,7 +5,7 @@
 // corners, calibrates (core/calibration/calibrate.h) and writes to OUT_DIR:
 //   corners.vnl           the corners used (mrcal-calibrate-cameras reads it)
 //   cameramodels/         one NAME.cameramodel per camera (mrcal)
-//   calibration.toml      the rig (anipose / Pose2Sim)
+//   calibration.toml      the rig (anipose / Pose2Sim; OpenCV and pinhole lens models only)
 //   calibration.yml       the rig (OpenCV FileStorage)
 //   report.md             diagnostics and warnings, with the figures:
 //   residual_histograms.{png,svg}, residual_fields.{png,svg}, coverage.{png,svg}

@@ -120,6 +120,22 @@ TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
   EXPECT_NE(report.find("residual_fields.png"), std::string::npos) << report;
 }
 
+TEST(CalibrateCommand, ASplinedModelOnRequest) {
+  const BoardObservations obs = FlirCorners(60, 4, 0.15);
+  TempDir dir;
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  WriteFile(dir.File("calib.yaml"),
+            CornersConfig(obs, "solve: {lens_model: "
+                               "\"SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=80\"}\n"));
+  std::ostringstream log;
+  const CalibrationResult r = RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+  EXPECT_EQ(r.rig[0].lens().Name(), "LENSMODEL_SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=80");
+  EXPECT_NEAR(r.rms_px, 0.15, 0.015);  // the injected noise
+  EXPECT_FALSE(fs::exists(dir.File("out/calibration.toml"))) << "toml holds OpenCV models only";
+  EXPECT_NE(log.str().find("calibration.toml not written"), std::string::npos) << log.str();
+  EXPECT_EQ(ReadRig(dir.File("out/cameramodels")).size(), 4u);
+}
+
 TEST(CalibrateCommand, ConfigErrorsNameTheFileAndLine) {
   TempDir dir;
   WriteFile(dir.File("a.yaml"), "board: {squares_x: 7, sqare_m: 0.1}\ncameras: [{name: a, video: a.mp4}]\n");
