@@ -32,6 +32,17 @@ Figure PerCameraFigure(const std::string& title, int cameras) {
   return fig;
 }
 
+// A panel over camera c's image: u right, -v up (image v grows downwards, so
+// the picture is upright); series y values must be -v.
+Panel ImagePanel(const BoardObservations& obs, int c, std::string title) {
+  Panel p;
+  p.title = std::move(title);
+  p.x_axis = {"u (px)", 0.0, static_cast<double>(obs.image_sizes[c].x()), std::nullopt};
+  p.y_axis = {"-v (px)", -static_cast<double>(obs.image_sizes[c].y()), 0.0, std::nullopt};
+  p.legend = "none";
+  return p;
+}
+
 // Histogram of the inlier residual norms per camera (counts per 0.05 px bin, as a step line).
 Figure HistogramFigure(const BoardObservations& obs, const CalibrationResult& r) {
   Figure fig = PerCameraFigure("Reprojection error per camera (inliers)", obs.NumCameras());
@@ -76,18 +87,12 @@ Figure FieldFigure(const BoardObservations& obs, const CalibrationResult& r) {
     for (const CornerResidual& e : r.residuals) {
       if (e.camera != c || e.outlier) continue;
       s.x.insert(s.x.end(), {e.pixel.x(), e.pixel.x() + scale * e.error_px.x(), kNaN});
-      s.y.insert(s.y.end(), {e.pixel.y(), e.pixel.y() + scale * e.error_px.y(), kNaN});
+      s.y.insert(s.y.end(), {-e.pixel.y(), -e.pixel.y() - scale * e.error_px.y(), kNaN});
     }
-    Panel p;
+    Panel p = ImagePanel(obs, c, obs.cameras[c]);
     char note[96];
     std::snprintf(note, sizeof(note), "longest arrow = %.2f px", worst);
-    p.title = obs.cameras[c];
     p.note = note;
-    p.x_axis = {"u (px)", 0.0, static_cast<double>(obs.image_sizes[c].x()), std::nullopt};
-    // Image v grows downwards: show -v so the picture is upright.
-    p.y_axis = {"-v (px)", -static_cast<double>(obs.image_sizes[c].y()), 0.0, std::nullopt};
-    for (double& y : s.y) y = -y;
-    p.legend = "none";
     p.series.push_back(std::move(s));
     fig.panels.push_back(std::move(p));
   }
@@ -110,12 +115,9 @@ Figure CoverageFigure(const BoardObservations& obs, const CalibrationResult& r) 
       s.x.insert(s.x.end(), {e.pixel.x(), kNaN});
       s.y.insert(s.y.end(), {-e.pixel.y(), kNaN});
     }
-    Panel p;
-    p.title = obs.cameras[c] + " (" + std::to_string(std::lround(100 * r.cameras[c].coverage)) +
-              "% of cells)";
-    p.x_axis = {"u (px)", 0.0, static_cast<double>(obs.image_sizes[c].x()), std::nullopt};
-    p.y_axis = {"-v (px)", -static_cast<double>(obs.image_sizes[c].y()), 0.0, std::nullopt};
-    p.legend = "none";
+    Panel p = ImagePanel(obs, c, obs.cameras[c] + " (" +
+                                     std::to_string(std::lround(100 * r.cameras[c].coverage)) +
+                                     "% of cells)");
     p.series.push_back(std::move(in));
     if (!out.x.empty()) p.series.push_back(std::move(out));
     fig.panels.push_back(std::move(p));

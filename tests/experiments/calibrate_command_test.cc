@@ -49,6 +49,15 @@ std::string CornersConfig(const BoardObservations& obs, const std::string& extra
   return os.str();
 }
 
+// Writes 4 flir8 cameras x 60 poses as corners.vnl and a config reading it
+// (with `solve`), and runs the command into dir/out.
+CalibrationResult CalibrateCorners(const TempDir& dir, const std::string& solve, std::ostream& log) {
+  const BoardObservations obs = FlirCorners(60, 4, 0.15);
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  WriteFile(dir.File("calib.yaml"), CornersConfig(obs, "solve: " + solve + "\n"));
+  return RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+}
+
 TEST(CornersVnl, RoundTripsTheObservations) {
   const BoardObservations obs = FlirCorners(20, 3, 0.2);
   TempDir dir;
@@ -98,12 +107,9 @@ TEST(CornersVnl, AWrongSquareCountIsAnErrorNamingBoth) {
 }
 
 TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
-  const BoardObservations obs = FlirCorners(60, 4, 0.15);
   TempDir dir;
-  WriteCornersVnl(obs, dir.File("corners.vnl"));
-  WriteFile(dir.File("calib.yaml"), CornersConfig(obs, "solve: {world_camera: cam1}\n"));
   std::ostringstream log;
-  const CalibrationResult r = RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+  const CalibrationResult r = CalibrateCorners(dir, "{world_camera: cam1}", log);
   EXPECT_NE(log.str().find("RMS reprojection error"), std::string::npos) << log.str();
   for (const std::string f : {"calibration.toml", "calibration.yml", "report.md",
                               "residual_histograms.png", "residual_fields.png", "coverage.png",
@@ -121,14 +127,10 @@ TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
 }
 
 TEST(CalibrateCommand, ASplinedModelOnRequest) {
-  const BoardObservations obs = FlirCorners(60, 4, 0.15);
   TempDir dir;
-  WriteCornersVnl(obs, dir.File("corners.vnl"));
-  WriteFile(dir.File("calib.yaml"),
-            CornersConfig(obs, "solve: {lens_model: "
-                               "\"SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=80\"}\n"));
   std::ostringstream log;
-  const CalibrationResult r = RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+  const CalibrationResult r = CalibrateCorners(
+      dir, "{lens_model: \"SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=80\"}", log);
   EXPECT_EQ(r.rig[0].lens().Name(), "LENSMODEL_SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=80");
   EXPECT_NEAR(r.rms_px, 0.15, 0.015);  // the injected noise
   EXPECT_FALSE(fs::exists(dir.File("out/calibration.toml"))) << "toml holds OpenCV models only";
