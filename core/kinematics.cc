@@ -7,12 +7,15 @@
 #include <ceres/rotation.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <set>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 #include "core/marker_map.h"
 
 namespace hb {
@@ -98,15 +101,71 @@ Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& r) {
          ((theta - std::sin(theta)) / (t2 * theta)) * (k * k);
 }
 
-KinematicModel KinematicModel::Load(const std::string& mjcf_path, const MarkerMap& map) {
-  if (!std::ifstream(mjcf_path).good())
-    HB_THROW("model file '", mjcf_path, "' cannot be read (missing or no permission)");
+namespace {
+
+// MuJoCo's warnings while one file loads; mju_user_warning is a global, so
+// loads are serialised.
+std::mutex mjcf_load_mutex;
+std::string* mjcf_warnings = nullptr;
+
+// A warning about the file (the XML parser's, the compiler's). Not those of
+// the simulation step the compiler runs at the reference pose ("... Time =
+// 0.0000."), which say nothing about the file's contents being read wrongly
+// (the shipped model's near-singular inertia at the reference pose).
+bool IsSimulationWarning(const std::string& text) {
+  return text.find(" Time = ") != std::string::npos;
+}
+
+void CollectMjcfWarning(const char* message) {
+  const std::string text(message);
+  if (IsSimulationWarning(text)) return;
+  if (mjcf_warnings) *mjcf_warnings += (mjcf_warnings->empty() ? "" : "; ") + text;
+}
+
+std::string TrimmedMujocoMessage(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (char& c : s)
+    if (c == '\n') c = ' ';
+  return s;
+}
+
+}  // namespace
+
+mjModel_* LoadMjcfFile(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    HB_THROW(what, " '", path, "': is a directory, expected an MJCF file");
+  if (!std::ifstream(path).good())
+    HB_THROW(what, " '", path, "' cannot be read (missing or no permission)");
+  std::lock_guard<std::mutex> lock(mjcf_load_mutex);
+  std::string warnings;
+  // MuJoCo's own handler would also write MUJOCO_LOG.TXT into the working
+  // directory.
+  void (*previous)(const char*) = mju_user_warning;
+  mjcf_warnings = &warnings;
+  mju_user_warning = CollectMjcfWarning;
   char error[1024] = "";
-  mjModel* model = mj_loadXML(mjcf_path.c_str(), nullptr, error, sizeof(error));
+  mjModel* model = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  mju_user_warning = previous;
+  mjcf_warnings = nullptr;
   if (model == nullptr)
-    HB_THROW("model file '", mjcf_path, "': MuJoCo could not load it: ", error);
+    HB_THROW(what, " '", path, "': MuJoCo could not load it: ", TrimmedMujocoMessage(error));
+  // A warning is an error: "XML contains a 'NaN'" loads a NaN body position
+  // as 0 (a 0 mm bone).
+  // (mj_loadXML also copies its last warning into `error`.)
+  if (warnings.empty() && error[0] != '\0' && !IsSimulationWarning(error)) warnings = error;
+  if (!warnings.empty()) {
+    mj_deleteModel(model);
+    HB_THROW(what, " '", path, "': MuJoCo warns: ", TrimmedMujocoMessage(warnings),
+             " (handbench treats MuJoCo's warnings as errors)");
+  }
+  return model;
+}
+
+KinematicModel KinematicModel::Load(const std::string& mjcf_path, const MarkerMap& map) {
+  mjModel* model = LoadMjcfFile(mjcf_path, "model file");
   std::unique_ptr<mjModel, void (*)(mjModel*)> owner(model, mj_deleteModel);
-  return FromMjModel(model, map, mjcf_path);
+  return ReadingInput(mjcf_path, [&] { return FromMjModel(model, map, mjcf_path); });
 }
 
 KinematicModel KinematicModel::FromMjModel(const mjModel_* model, const MarkerMap& map,

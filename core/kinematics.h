@@ -47,6 +47,12 @@ enum class JointKind { kFree, kBall, kSlide, kHinge };
 // "free", "ball", "slide", "hinge".
 const char* JointKindName(JointKind kind);
 
+// Loads an MJCF file with mj_loadXML. MuJoCo's warnings (a NaN in the XML,
+// ...) are errors, and MuJoCo's log file (MUJOCO_LOG.TXT) is not written.
+// Throws hb::Error "WHAT 'PATH': ..." (a directory, unreadable, MuJoCo's
+// error or warning). The caller owns the model (mj_deleteModel).
+mjModel_* LoadMjcfFile(const std::string& path, const std::string& what);
+
 // One joint of the mjModel.
 struct KinematicJoint {
   std::string name;             // MJCF name ("joint<i>" when unnamed)

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
+#include <limits>
+#include <optional>
+
+#include "core/input_limits.h"
 
 namespace hb {
 
@@ -89,13 +93,12 @@ double ParseDouble(const ConfigNode& node, const std::string& key) {
 
 int64_t ParseInt(const ConfigNode& node, const std::string& key) {
   const std::string& s = ScalarOrThrow(node, key, "an integer (int)");
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE)
+  const std::optional<int64_t> x = ParseInteger(s, std::numeric_limits<int64_t>::min(),
+                                                std::numeric_limits<int64_t>::max());
+  if (!x)
     HB_THROW(node.Where(), ": key '", key, "': value '", s,
              "' is not an integer (expected int)");
-  return x;
+  return *x;
 }
 
 uint64_t ParseUint64(const ConfigNode& node, const std::string& key) {

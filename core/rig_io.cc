@@ -20,10 +20,12 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <opencv2/core.hpp>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 #include "core/rig_toml.h"
 #include "core/text_file.h"
 
@@ -229,9 +231,10 @@ void PrecheckCameramodel(const std::string& path, const std::string& text) {
   numbers("extrinsics", 6, "rt_cam_ref: Rodrigues rotation, radians, then translation, metres");
   const std::vector<double> size = numbers("imagersize", 2, "width, height in pixels");
   for (double v : size)
-    if (v < 1 || v != std::floor(v))
-      HB_THROW(path, ":", LineOf(text, value_at["imagersize"]), ": imagersize = [", size[0], ", ",
-               size[1], "]: width and height must be positive whole numbers of pixels");
+    if (v < 1 || v != std::floor(v) || v > kMaxImageSidePx)
+      HB_THROW(path, ":", LineOf(text, value_at["imagersize"]), ": imagersize = [", Repr(size[0]),
+               ", ", Repr(size[1]), "]: width and height must be whole numbers of pixels in [1, ",
+               kMaxImageSidePx, "]");
 }
 
 Camera ReadCameramodel(const std::string& path) {
@@ -384,17 +387,32 @@ double CvNumber(const cv::FileNode& node, const std::string& field) {
   return v;
 }
 
+void CheckCvArraySize(size_t n, const std::string& field) {
+  if (n > static_cast<size_t>(kMaxRigArrayNumbers))
+    HB_THROW(field, ": ", n, " entries; a rig field holds at most ", kMaxRigArrayNumbers);
+}
+
 // A sequence of numbers or an !!opencv-matrix, flattened row-major.
 std::vector<double> CvNumbers(const cv::FileNode& node, const std::string& field,
                               const std::string& meaning) {
   Required(node, field, meaning);
   std::vector<double> values;
   if (node.isSeq()) {
-    for (int i = 0; i < static_cast<int>(node.size()); ++i)
-      values.push_back(CvNumber(node[i], StrCat(field, "[", i, "]")));
+    CheckCvArraySize(node.size(), field);
+    // An iterator: node[i] walks the sequence from its start (quadratic).
+    int i = 0;
+    for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it, ++i)
+      values.push_back(CvNumber(*it, StrCat(field, "[", i, "]")));
     return values;
   }
   if (node.isMap() && !node["data"].empty()) {
+    CheckCvArraySize(node["data"].size(), field + ".data");
+    // OpenCV converts the data to the element type dt: an integer dt would
+    // wrap or truncate a camera's numbers (dt: u moves -1 to 255).
+    const cv::FileNode dt = node["dt"];
+    const std::string dt_name = dt.isString() ? static_cast<std::string>(dt) : "";
+    if (dt_name != "d" && dt_name != "f")
+      HB_THROW(field, ".dt = '", dt_name, "': expected d or f (a floating-point matrix)");
     cv::Mat m;
     try {
       node >> m;
@@ -428,8 +446,59 @@ int CvPositiveInt(const cv::FileNode& node, const std::string& field) {
   Required(node, field, "pixels");
   if (!node.isInt()) HB_THROW(field, ": expected an integer (pixels), got a ", CvTypeName(node));
   const int v = static_cast<int>(node);
-  if (v <= 0) HB_THROW(field, " = ", v, ": must be > 0");
+  if (v <= 0 || v > kMaxImageSidePx)
+    HB_THROW(field, " = ", v, ": expected pixels, a whole number in [1, ", kMaxImageSidePx, "]");
   return v;
+}
+
+// OpenCV's YAML reader keeps the first of two equal keys and ignores the
+// second: refuse them, in every map of the file.
+void CheckCvDuplicateKeys(const cv::FileNode& node, const std::string& path,
+                          const std::string& field) {
+  if (node.isMap()) {
+    std::set<std::string> seen;
+    for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it) {
+      const std::string key = (*it).name();
+      const std::string sub = field.empty() ? key : field + "." + key;
+      if (!seen.insert(key).second)
+        HB_THROW(path, ": ", sub, ": duplicate key '", key,
+                 "' (OpenCV would use the first one silently)");
+      CheckCvDuplicateKeys(*it, path, sub);
+    }
+  } else if (node.isSeq()) {
+    int i = 0;
+    for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it, ++i)
+      CheckCvDuplicateKeys(*it, path, StrCat(field, "[", i, "]"));
+  }
+}
+
+// OpenCV's YAML reader narrows every integer to 32 bits without a word
+// (99999999999 reads as 1215752191): find such literals in the text first.
+void CheckCvIntegerLiterals(const std::string& path, const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  for (int line_no = 1; std::getline(in, line); ++line_no) {
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    size_t i = 0;
+    while (i < line.size()) {
+      const auto delimiter = [](char c) {
+        return c == ' ' || c == '\t' || c == ',' || c == '[' || c == ']' || c == '{' ||
+               c == '}' || c == ':' || c == '\r';
+      };
+      while (i < line.size() && delimiter(line[i])) ++i;
+      size_t j = i;
+      while (j < line.size() && !delimiter(line[j])) ++j;
+      const std::string token = line.substr(i, j - i);
+      const bool integer = token.find_first_not_of("+-0123456789") == std::string::npos &&
+                           token.find_first_of("0123456789") != std::string::npos;
+      if (integer && !ParseInteger(token, std::numeric_limits<int32_t>::min(),
+                                   std::numeric_limits<int32_t>::max()))
+        HB_THROW(path, ":", line_no, ": integer ", token,
+                 " does not fit in 32 bits (OpenCV would read it wrapped around)");
+      i = j;
+    }
+  }
 }
 
 void CheckSame(const std::vector<double>& a, const std::vector<double>& b, size_t offset,
@@ -547,6 +616,8 @@ Rig ReadOpenCvRig(const std::string& path, std::string* units) {
   if (!storage.root().isMap())
     HB_THROW(path, ": expected a YAML map with key 'cameras', got a ", CvTypeName(storage.root()));
   try {
+    CheckCvIntegerLiterals(path, text);
+    CheckCvDuplicateKeys(storage.root(), path, "");
     return ParseCvRig(storage, path, units);
   } catch (const cv::Exception& e) {
     // OpenCV asserts on misuse of a node; that is bad input here.
@@ -563,8 +634,9 @@ Rig ParseCvRig(const cv::FileStorage& storage, const std::string& path, std::str
     HB_THROW(path, ": cameras: expected a sequence of camera maps, got a ", CvTypeName(cameras));
   if (cameras.size() == 0) HB_THROW(path, ": empty rig: 'cameras' has no entries");
   std::vector<Camera> out;
-  for (int i = 0; i < static_cast<int>(cameras.size()); ++i)
-    out.push_back(ParseCvCamera(cameras[i], StrCat(path, ": cameras[", i, "]")));
+  int i = 0;
+  for (cv::FileNodeIterator it = cameras.begin(); it != cameras.end(); ++it, ++i)
+    out.push_back(ParseCvCamera(*it, StrCat(path, ": cameras[", i, "]")));
   try {
     return Rig(std::move(out));
   } catch (const Error& e) {
@@ -685,22 +757,24 @@ Rig ReadRig(const std::string& path, RigFormat format, const std::string& units)
   if (std::find(unit_names.begin(), unit_names.end(), units) == unit_names.end())
     HB_THROW(path, ": ", UnknownNameMessage("rig units", units, unit_names));
   if (format == RigFormat::kAuto) format = DetectRigFormat(path);
-  std::string file_units;
-  switch (format) {
-    case RigFormat::kMrcal:
-      return InMetres(ReadMrcalRig(path), path, "", "", units);
-    case RigFormat::kToml: {
-      const Rig rig = rig_internal::ParseTomlRig(ReadTextFile(path), path, &file_units);
-      return InMetres(rig, path, "[metadata].units", file_units, units);
+  return ReadingInput(path, [&] {
+    std::string file_units;
+    switch (format) {
+      case RigFormat::kMrcal:
+        return InMetres(ReadMrcalRig(path), path, "", "", units);
+      case RigFormat::kToml: {
+        const Rig rig = rig_internal::ParseTomlRig(ReadTextFile(path), path, &file_units);
+        return InMetres(rig, path, "[metadata].units", file_units, units);
+      }
+      case RigFormat::kOpenCvYaml: {
+        const Rig rig = ReadOpenCvRig(path, &file_units);
+        return InMetres(rig, path, "units", file_units, units);
+      }
+      case RigFormat::kAuto: break;
     }
-    case RigFormat::kOpenCvYaml: {
-      const Rig rig = ReadOpenCvRig(path, &file_units);
-      return InMetres(rig, path, "units", file_units, units);
-    }
-    case RigFormat::kAuto: break;
-  }
-  HB_CHECK(false, "unreachable");
-  return Rig();
+    HB_CHECK(false, "unreachable");
+    return Rig();
+  });
 }
 
 void WriteRig(const Rig& rig, const std::string& path, RigFormat format) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 #include "core/rig_toml.h"
 
 namespace hb::rig_internal {
@@ -87,7 +88,7 @@ Camera ParseCamera(const std::string& key, const toml::table& table, const std::
   const std::vector<double> size =
       Numbers(table.get("size"), where + ".size", {2}, "[width, height] in pixels");
   for (int i = 0; i < 2; ++i)
-    if (size[i] != std::floor(size[i]) || size[i] < 1 || size[i] > 1e6)
+    if (size[i] != std::floor(size[i]) || size[i] < 1 || size[i] > kMaxImageSidePx)
       HB_THROW(where, ".size = [", size[0], ", ", size[1],
                "]: width and height must be positive whole numbers of pixels");
 

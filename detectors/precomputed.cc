@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_limits.h"
+#include "core/text_file.h"
 #include "detectors/person_selection.h"
 
 namespace hb {
@@ -104,17 +106,20 @@ std::string ParentListing(const std::string& path) {
 }
 
 json ParseJsonFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) HB_THROW(path, ": cannot open file for reading");
+  const std::string text = ReadTextFile(path);
   try {
-    return json::parse(in);
+    return json::parse(text);
   } catch (const json::parse_error& e) {
     HB_THROW(path, ": malformed JSON at byte ", e.byte, ": ", e.what());
+  } catch (const json::exception& e) {
+    // out_of_range for a number like 1e400 that no double holds.
+    HB_THROW(path, ": malformed JSON: ", e.what());
   }
 }
 
 // The last run of digits in a file stem (OpenPose: name_000000000012_keypoints,
-// Pose2Sim: cam01.0012); -1 when there is none.
+// Pose2Sim: cam01.0012); -1 when there is none. Throws for a number beyond
+// kMaxFrameId.
 long long FrameNumber(const std::string& filename) {
   std::string stem = filename;
   if (stem.size() > 5 && stem.substr(stem.size() - 5) == ".json") stem.resize(stem.size() - 5);
@@ -123,7 +128,9 @@ long long FrameNumber(const std::string& filename) {
     if (std::isdigit(static_cast<unsigned char>(stem[i]))) {
       size_t j = i;
       while (j < stem.size() && std::isdigit(static_cast<unsigned char>(stem[j]))) ++j;
-      value = std::stoll(stem.substr(i, std::min<size_t>(j - i, 18)));
+      value = ParseIntegerOrThrow(stem.substr(i, j - i), 0, kMaxFrameId,
+                                  StrCat(filename, ": frame number in the file name"),
+                                  "a frame id");
       i = j;
     } else {
       ++i;
@@ -287,8 +294,18 @@ long long MmposeFrameId(const json& frame, size_t f, bool with_ids, const Camera
         with_ids ? " has no frame_id but entry 0 has one" : " has a frame_id but entry 0 has none",
         ": give every entry a frame_id, or none");
   if (!with_ids) return static_cast<long long>(f);
-  if (!frame["frame_id"].is_number_integer()) HB_THROW(where, ": frame_id is not an integer");
-  const long long id = frame["frame_id"].get<long long>();
+  const json& id_node = frame["frame_id"];
+  if (!id_node.is_number_integer()) HB_THROW(where, ": frame_id is not an integer");
+  // Read as signed or unsigned as stored: get<long long>() wraps 2^64-1 to -1.
+  const long long id =
+      id_node.is_number_unsigned()
+          ? (id_node.get<uint64_t>() > static_cast<uint64_t>(kMaxFrameId)
+                 ? kMaxFrameId + 1
+                 : static_cast<long long>(id_node.get<uint64_t>()))
+          : id_node.get<long long>();
+  if (id < 0 || id > kMaxFrameId)
+    HB_THROW(where, ": frame_id = ", id_node.dump(),
+             ": expected a frame id, a whole number in [0, ", kMaxFrameId, "]");
   if (!cam.ids.empty() && id <= cam.ids.back())
     HB_THROW(where, ": frame_id ", id,
              id == cam.ids.back()
@@ -367,6 +384,9 @@ std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const R
   std::vector<std::map<long long, Person>> rows(C);
   std::set<std::tuple<size_t, long long, size_t>> seen;
   for (const std::string& file : files) {
+    std::error_code ec;
+    if (fs::is_directory(file, ec))
+      HB_THROW("precomputed: CSV file ", file, ": is a directory, expected a file");
     std::ifstream in(file);
     if (!in) HB_THROW("precomputed: cannot open CSV file ", file, ParentListing(file));
     std::string line;
@@ -376,6 +396,8 @@ std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const R
     while (std::getline(in, line)) {
       ++line_no;
       if (!line.empty() && line.back() == '\r') line.pop_back();
+      // A UTF-8 byte-order mark (spreadsheet programs write one).
+      if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
       const std::string t = Trim(line);
       if (t.empty() || t[0] == '#') continue;
       const std::vector<std::string> cells = SplitComma(t);
@@ -391,10 +413,8 @@ std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const R
       if (cells.size() != col.size())
         HB_THROW(where, ": ", cells.size(), " columns, the header has ", col.size());
       const std::string& frame_text = cells[col["frame"]];
-      char* end = nullptr;
-      const long long frame = std::strtoll(frame_text.c_str(), &end, 10);
-      if (frame_text.empty() || end != frame_text.c_str() + frame_text.size() || frame < 0)
-        HB_THROW(where, ": frame = '", frame_text, "' is not a frame index >= 0");
+      const long long frame = ParseIntegerOrThrow(frame_text, 0, kMaxFrameId, where + ": frame",
+                                                  "a frame index");
       const std::string& camera = cells[col["camera"]];
       const std::vector<std::string> names = rig.Names();
       const auto cit = std::find(names.begin(), names.end(), camera);
@@ -650,8 +670,10 @@ PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput
   std::vector<std::string> file_names, where;
   std::string layout_name;
   const std::vector<int> file_index = MapKeypoints(options_, set, &file_names, &layout_name);
-  const std::vector<CameraFrames> cams =
-      ReadCameras(options_, rig, input.source_path, file_names, layout_name, &where);
+  const std::vector<CameraFrames> cams = ReadingInput(
+      StrCat("precomputed: ", options_.format, " detections ", options_.path), [&] {
+        return ReadCameras(options_, rig, input.source_path, file_names, layout_name, &where);
+      });
   PrecomputedDetections out;
   const size_t T =
       FrameAxis(cams, rig, where, options_.format == "csv", input.num_frames, &out.first_frame_id);

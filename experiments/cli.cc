@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
+#include <new>
 #include <thread>
 
 #include "core/error.h"
@@ -410,6 +411,16 @@ int RunCli(int argc, char** argv) {
     if (action) action();
   } catch (const Error& e) {
     std::cerr << "handbench: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    // A reader that let a library's exception out: say so, and what it was
+    // given (docs/running.md "Errors").
+    std::vector<std::string> args(argv + 1, argv + argc);
+    std::cerr << "handbench: internal error: "
+              << (dynamic_cast<const std::bad_alloc*>(&e) ? "out of memory (std::bad_alloc)"
+                                                           : e.what())
+              << " while running 'handbench " << Join(args, " ")
+              << "' (please report it with the input files)\n";
     return 1;
   }
   return status;

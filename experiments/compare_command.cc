@@ -1,9 +1,6 @@
 #include "experiments/compare_command.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -12,6 +9,7 @@
 #include "core/error.h"
 #include "core/text_file.h"
 #include "experiments/report_commands.h"
+#include "experiments/runner.h"
 #include "experiments/experiment.h"
 #include "results/report.h"
 
@@ -421,25 +419,11 @@ void ExportTaskRecords(const std::string& results_path, const std::string& out_p
   if (records.empty())
     HB_THROW(results_path, ": no task records (/tasks is empty): nothing to export");
   meta.kind = "tasks";
-  static std::atomic<int> counter{0};
-  const std::string tmp = StrCat(out_path, ".tmp.", getpid(), ".", counter.fetch_add(1));
-  try {
-    ResultFile out = ResultFile::Create(tmp);
+  AtomicWrite(out_path, [&](ResultFile& out) {
     out.WriteMeta(meta);
     if (!effective.empty()) out.WriteEffectiveConfig(effective);
     for (const TaskRecord& r : records) out.WriteTaskRecord(r);
-    out.Flush();
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  fs::rename(tmp, out_path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    HB_THROW(out_path, ": cannot move the finished file into place: ", ec.message());
-  }
+  });
   log << "export-tasks: " << records.size() << " task records of " << results_path << " -> "
       << out_path << " (" << fs::file_size(out_path) << " bytes)\n";
 }

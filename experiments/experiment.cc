@@ -1,14 +1,20 @@
 #include "experiments/experiment.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 #include "core/random.h"
+#include "core/text_file.h"
 #include "experiments/yaml_config.h"
+#include "synthetic/motions.h"
 #include "results/report.h"  // MetricColumn: compare.metrics
 
 namespace hb {
@@ -98,6 +104,18 @@ const OptionFields<DataOptions>& DataOptions::Fields() {
 
 void DataOptions::Check() const {
   Fields().Check(*this);
+  if (source == "synthetic") {
+    const std::vector<std::string> known = MotionTaskNames();
+    for (const std::string& task : tasks)
+      if (std::find(known.begin(), known.end(), task) == known.end())
+        HB_THROW("DataOptions::tasks: ", UnknownNameMessage("task", task, known),
+                 " (docs/synthetic.md)");
+  }
+  // A trial of zero frames would run as an "ok" task with n = 0.
+  if (source == "synthetic" && !(std::llround(duration_s * fps_hz) >= 1))
+    HB_THROW("DataOptions::duration_s = ", duration_s, " (fps_hz = ", fps_hz,
+             "). Violated constraint: duration_s * fps_hz >= 1 (a trial needs at least one "
+             "frame)");
   // Ring-only keys set for another rig would be silently ignored: refuse.
   const DataOptions d;
   const std::pair<const char*, bool> ring_only[] = {
@@ -341,11 +359,14 @@ ConfigNode* Resolve(ConfigNode* root, const SweepAxis& axis) {
       if (!IsIndex(p))
         HB_THROW(axis.mark.ToString(), ": sweep path '", axis.path, "': '", walked,
                  "' is a list, so '", p, "' must be an index 0..", cur->items().size() - 1);
-      const size_t k = std::stoul(p);
+      // Checked: a 30-digit index is "not an index", not std::out_of_range.
+      const std::optional<int64_t> index =
+          ParseInteger(p, 0, std::numeric_limits<int64_t>::max());
+      const size_t k = index ? static_cast<size_t>(*index) : cur->items().size();
       if (k >= cur->items().size())
         HB_THROW(axis.mark.ToString(), ": sweep path '", axis.path, "': '", walked, "' has ",
                  cur->items().size(), " entries (indices 0..", cur->items().size() - 1, "), not ",
-                 k);
+                 p);
       cur = &cur->mutable_items()[k];
     } else if (cur->IsMap()) {
       ConfigNode* next = cur->FindMutable(p);
@@ -386,12 +407,8 @@ std::string ScalarText(const ConfigNode& n) {
 // Content hash of a file named in the experiment (resolved like every path),
 // so that task ids follow the model's bytes, not where the run starts from.
 std::string FileHash(const std::string& path, const std::string& experiment_file) {
-  const std::string resolved = ResolveExperimentPath(path, experiment_file);
-  std::ifstream in(resolved, std::ios::binary);
-  if (!in) HB_THROW(resolved, ": cannot open file for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return StableId(ss.str());
+  // ReadTextFile: a directory is named as one (an ifstream reads it as "").
+  return StableId(ReadTextFile(ResolveExperimentPath(path, experiment_file)));
 }
 
 

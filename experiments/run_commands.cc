@@ -14,6 +14,7 @@
 #include "core/random.h"
 #include "core/version.h"
 #include "experiments/effective_config.h"
+#include "experiments/runner.h"
 #include "experiments/synthetic_source.h"
 #include "experiments/yaml_config.h"
 #include "synthetic/motions.h"
@@ -167,9 +168,8 @@ void SynthCommand(const std::string& config, const std::string& out_path,
   const TrialSource trials = MakeTrialSource();
   const bool has_sweep = !spec.sweep.empty();
   // One trial per (point, trial id); every detector of the point on it.
-  const std::string tmp = out_path + ".tmp";
-  {
-    ResultFile out = ResultFile::Create(tmp);
+  // Through a temporary file that a failure removes (no .tmp left behind).
+  AtomicWrite(out_path, [&](ResultFile& out) {
     out.WriteMeta({spec.root.ToYaml(), spec.seed, StrCat(HandbenchVersion(), " (git ",
                    GitRevision(), ")"), DependencyVersions(), "dataset"});
     out.WriteEffectiveConfig(EffectiveExperimentYaml(spec));
@@ -195,10 +195,7 @@ void SynthCommand(const std::string& config, const std::string& out_path,
       done_detections.insert(det_key);
       log << "synth: " << t.trial_id << " " << DetectorLabel(t, has_sweep) << "\n";
     }
-  }
-  std::error_code ec;
-  fs::rename(tmp, out_path, ec);
-  if (ec) HB_THROW(out_path, ": cannot move into place: ", ec.message());
+  });
   log << "wrote " << out_path << "\n";
 }
 

@@ -33,7 +33,16 @@ using Clock = std::chrono::steady_clock;
 
 std::string CodeVersion() { return StrCat(HandbenchVersion(), " (git ", GitRevision(), ")"); }
 
+// The run directory's tasks/ (or data/) must be a directory, if it exists:
+// a file there would make every task read as missing.
+void CheckNotAFile(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    HB_THROW(dir, ": is a file, expected a directory (a run directory holds tasks/ and data/)");
+}
+
 void EnsureWritableDir(const std::string& dir) {
+  CheckNotAFile(dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) HB_THROW(dir, ": cannot create output directory: ", ec.message());
@@ -45,30 +54,6 @@ void EnsureWritableDir(const std::string& dir) {
     if (!out) HB_THROW(dir, ": output directory is not writable (or the disk is full)");
   }
   fs::remove(probe, ec);
-}
-
-// Writes a file through `fill` into a temporary name in the same directory,
-// then renames it into place, so a killed run never leaves a half-written
-// file under the final name.
-void AtomicWrite(const std::string& final_path, const std::function<void(ResultFile&)>& fill) {
-  static std::atomic<int> counter{0};
-  const std::string tmp =
-      StrCat(final_path, ".tmp.", getpid(), ".", counter.fetch_add(1));
-  try {
-    ResultFile f = ResultFile::Create(tmp);
-    fill(f);
-    f.Flush();
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  fs::rename(tmp, final_path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    HB_THROW(final_path, ": cannot move the finished result into place: ", ec.message());
-  }
 }
 
 std::string TaskPath(const std::string& out_dir, const std::string& id) {
@@ -316,6 +301,34 @@ std::string Clock2(double s) {
 }
 
 }  // namespace
+
+// (declared in experiments/runner.h)
+// Writes a file through `fill` into a temporary name in the same directory,
+// then renames it into place, so a killed run never leaves a half-written
+// file under the final name.
+void AtomicWrite(const std::string& final_path, const std::function<void(ResultFile&)>& fill) {
+  static std::atomic<int> counter{0};
+  const std::string tmp =
+      StrCat(final_path, ".tmp.", getpid(), ".", counter.fetch_add(1));
+  try {
+    ResultFile f = ResultFile::Create(tmp);
+    fill(f);
+    f.Flush();
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(tmp, final_path, ec);
+  if (ec) {
+    // The reason first: removing the temporary file resets ec ("Success").
+    const std::string reason = ec.message();
+    fs::remove(tmp, ec);
+    HB_THROW(final_path, ": cannot move the finished file into place: ", reason);
+  }
+}
+
 
 std::string TrialDataId(const ExperimentSpec& point, const TaskSpec& task) {
   (void)point;
@@ -580,6 +593,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
 }
 
 RunStatus InspectRun(const ExperimentSpec& spec, const Plugins& plugins, const std::string& out_dir) {
+  CheckNotAFile(out_dir + "/tasks");
   const ExpandedExperiment expanded = ExpandTasks(spec, plugins);
   RunStatus s;
   s.total = static_cast<int>(expanded.tasks.size());
@@ -616,6 +630,7 @@ void PrintRunStatus(const RunStatus& s, std::ostream& out) {
 
 std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const std::string& out_dir,
                      std::ostream& log) {
+  CheckNotAFile(out_dir + "/tasks");
   const ExpandedExperiment expanded = ExpandTasks(spec, plugins);
   const bool has_sweep = !spec.sweep.empty();
   const std::string path = out_dir + "/results.h5";
@@ -633,8 +648,8 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
       if (state == TaskState::kMissing || state == TaskState::kCorrupt) {
         ++missing;
         log << "merge: task " << t.id << " (" << t.trial_id << " " << t.detector->name << " "
-            << t.method->name << ") is " << (state == TaskState::kMissing ? "missing" : "unreadable")
-            << "\n";
+            << t.method->name << ") is "
+            << (state == TaskState::kMissing ? "missing" : "unreadable: " + detail) << "\n";
         continue;
       }
       const ResultFile tf = ResultFile::Open(TaskPath(out_dir, t.id));

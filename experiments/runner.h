@@ -85,6 +85,11 @@ struct RunStatus {
   std::vector<std::string> corrupt;  // unreadable or stale task files
 };
 RunStatus InspectRun(const ExperimentSpec& spec, const Plugins& plugins, const std::string& out_dir);
+// Writes a result file through `fill` into a temporary name in the same
+// directory, then renames it into place: a killed or failed write never
+// leaves a half-written file under the final name, nor the temporary one.
+void AtomicWrite(const std::string& final_path, const std::function<void(ResultFile&)>& fill);
+
 void PrintRunStatus(const RunStatus& status, std::ostream& out);
 
 // Merges the task and data files into OUT/results.h5 (written atomically).

@@ -48,15 +48,16 @@ Rig ExperimentRig(const ExperimentSpec& point) {
     o.seed = DeriveSeed(point.seed, "rig");
     return MakeRig(o).rig;
   }
-  const std::string path = ResolveExperimentPath(d.rig, point.file);
-  const Rig rig = ReadRig(path);
+  // Errors name the experiment file too: the rig file is one of its keys.
   try {
+    const std::string path = ResolveExperimentPath(d.rig, point.file);
+    const Rig rig = ReadRig(path);
     for (const std::string& w : RequirePlausibleRig(rig, path))
       std::cerr << "handbench: warning: data.rig: " << w << "\n";
+    return rig;
   } catch (const Error& e) {
-    HB_THROW("data.rig: ", e.what());
+    HB_THROW(point.file.empty() ? "" : point.file + ": ", "data.rig: ", e.what());
   }
-  return rig;
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_limits.h"
 
 namespace hb {
 
@@ -49,8 +50,12 @@ TrcData ReadTrc(const std::string& path) {
   for (size_t i = 0; i < keys.size() && i < values.size(); ++i) {
     const std::string where = StrCat(path, ":3: ", keys[i]);
     if (keys[i] == "DataRate") trc.data_rate_hz = Cell(values[i], where);
-    if (keys[i] == "NumFrames") num_frames = static_cast<int>(Cell(values[i], where));
-    if (keys[i] == "NumMarkers") num_markers = static_cast<int>(Cell(values[i], where));
+    // Checked: casting 1e12 or NaN to int is undefined.
+    if (keys[i] == "NumFrames")
+      num_frames = static_cast<int>(ParseIntegerOrThrow(values[i], 0, kMaxFrameId, where));
+    if (keys[i] == "NumMarkers")
+      num_markers = static_cast<int>(
+          ParseIntegerOrThrow(values[i], 1, std::numeric_limits<int>::max(), where));
     if (keys[i] == "Units") trc.units = values[i];
   }
   if (num_frames < 0 || num_markers < 1 || trc.units.empty())

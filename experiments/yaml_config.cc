@@ -2,11 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "core/error.h"
+#include "core/input_limits.h"
+#include "core/text_file.h"
 
 namespace hb {
 
@@ -18,7 +18,8 @@ SourceMark MarkOf(const YAML::Node& node, const std::string& file) {
   return SourceMark{file, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0};
 }
 
-ConfigNode Convert(const YAML::Node& node, const std::string& file) {
+ConfigNode Convert(const YAML::Node& node, const std::string& file, NodeBudget* budget) {
+  budget->Take();
   const SourceMark mark = MarkOf(node, file);
   switch (node.Type()) {
     case YAML::NodeType::Undefined:
@@ -26,7 +27,7 @@ ConfigNode Convert(const YAML::Node& node, const std::string& file) {
     case YAML::NodeType::Scalar: return ConfigNode::Scalar(node.Scalar(), mark);
     case YAML::NodeType::Sequence: {
       ConfigNode seq = ConfigNode::Sequence(mark);
-      for (const YAML::Node& item : node) seq.Append(Convert(item, file));
+      for (const YAML::Node& item : node) seq.Append(Convert(item, file, budget));
       return seq;
     }
     case YAML::NodeType::Map: {
@@ -39,7 +40,7 @@ ConfigNode Convert(const YAML::Node& node, const std::string& file) {
         const std::string key = kv.first.Scalar();
         if (!seen.insert(key).second)
           HB_THROW(key_mark.ToString(), ": duplicate key '", key, "'");
-        map.Set(key, Convert(kv.second, file), key_mark);
+        map.Set(key, Convert(kv.second, file, budget), key_mark);
       }
       return map;
     }
@@ -50,23 +51,21 @@ ConfigNode Convert(const YAML::Node& node, const std::string& file) {
 }  // namespace
 
 ConfigNode ParseYamlString(const std::string& text, const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    HB_THROW(name, ":", e.mark.line + 1, ":", e.mark.column + 1, ": YAML syntax error: ",
-             e.msg);
-  }
-  return Convert(root, name);
+  return ReadingInput(name, [&] {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      HB_THROW(name, ":", e.mark.line + 1, ":", e.mark.column + 1, ": YAML syntax error: ",
+               e.msg);
+    }
+    NodeBudget budget(name);
+    return Convert(root, name, &budget);
+  });
 }
 
 ConfigNode LoadYamlFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) HB_THROW(path, ": cannot open file for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) HB_THROW(path, ": read error");
-  return ParseYamlString(ss.str(), path);
+  return ParseYamlString(ReadTextFile(path), path);
 }
 
 }  // namespace hb

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <limits>
 #include <cstring>
 #include <functional>
 
@@ -507,6 +508,12 @@ RunMetadata ResultFile::ReadMeta() const {
   m.seed = ReadNumber<uint64_t>(g.get(), "seed", path_);
   m.code_version = ReadString(g.get(), "code_version", path_);
   m.kind = ReadString(g.get(), "kind", path_);
+  if (H5Aexists(g.get(), "schema_version") > 0) {
+    const int64_t version = ReadNumber<int64_t>(g.get(), "schema_version", path_);
+    if (version != 1)
+      HB_THROW(path_, ": /meta schema_version = ", version,
+               ": this handbench reads schema version 1 (docs/hdf5_schema.md)");
+  }
   const auto libs = ReadStrings(g.get(), "dependency_names", path_);
   const auto versions = ReadStrings(g.get(), "dependency_versions", path_);
   if (libs.size() != versions.size()) HB_THROW(path_, ": /meta dependency lists differ in length");
@@ -682,12 +689,23 @@ Observations2D ResultFile::ReadObservations(const std::string& trial_id,
   if (ks.names() != names)
     HB_THROW(path_, ": ", p, ": keypoint names differ from the trial's keypoint set");
   if (ts.size() != dims[0]) HB_THROW(path_, ": ", p, ": ", ts.size(), " timestamps for ", dims[0], " frames");
+  if (dims[2] != names.size())
+    HB_THROW(path_, ": ", p, "/uvc has ", dims[2], " keypoints, keypoint_names ", names.size());
+  if (dims[0] > static_cast<hsize_t>(std::numeric_limits<int>::max()) ||
+      dims[1] > static_cast<hsize_t>(std::numeric_limits<int>::max()))
+    HB_THROW(path_, ": ", p, "/uvc: ", dims[0], " frames x ", dims[1], " cameras is too large");
   Observations2D obs(dims[0], dims[1], ks, 1.0);
   obs.mutable_timestamps_s() = ts;
   size_t i = 0;
   for (hsize_t t = 0; t < dims[0]; ++t)
     for (hsize_t c = 0; c < dims[1]; ++c)
-      for (hsize_t j = 0; j < dims[2]; ++j, i += 3) obs.Set(t, c, j, uvc[i], uvc[i + 1], uvc[i + 2]);
+      for (hsize_t j = 0; j < dims[2]; ++j, i += 3) {
+        const double confidence = uvc[i + 2];
+        if (!(confidence >= 0 && confidence <= 1))
+          HB_THROW(path_, ": ", p, "/uvc[", t, "][", c, "][", j, "] confidence = ", confidence,
+                   ": must be in [0, 1]");
+        obs.Set(t, c, j, uvc[i], uvc[i + 1], confidence);
+      }
   return obs;
 }
 
@@ -889,6 +907,9 @@ TaskRecord ResultFile::ReadTaskRecord(const std::string& task_id) const {
   r.sweep_point = static_cast<int>(ReadNumber<int64_t>(g.get(), "sweep_point", path_));
   r.sweep_label = ReadString(g.get(), "sweep_label", path_);
   r.status = ReadString(g.get(), "status", path_);
+  if (r.status != "ok" && r.status != "failed")
+    HB_THROW(path_, ": /tasks/", task_id, ": attribute status = '", r.status,
+             "': expected ok or failed");
   r.error = ReadString(g.get(), "error", path_);
   r.config_yaml = ReadString(g.get(), "config", path_);
   if (H5Aexists(g.get(), "trial_data_hash") > 0) {

@@ -559,7 +559,11 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     }
   }
 
-  const int T = static_cast<int>(std::llround(options.duration_s * options.fps_hz));
+  const double frames = options.duration_s * options.fps_hz;
+  if (!(frames >= 0.5 && frames < 1e8))
+    HB_THROW(what, ": duration_s * fps_hz = ", frames,
+             " frames; a trial needs at least 1 and at most 1e8 frames");
+  const int T = static_cast<int>(std::llround(frames));
   motion.timestamps_s.resize(T);
   motion.values.resize(static_cast<size_t>(T) * Q);
   motion.static_frame.assign(T, 0);

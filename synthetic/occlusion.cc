@@ -13,10 +13,7 @@ void MjModelDeleter::operator()(mjModel* m) const { mj_deleteModel(m); }
 void MjDataDeleter::operator()(mjData* d) const { mj_deleteData(d); }
 
 MjModelPtr LoadMjcf(const std::string& path) {
-  char error[1024] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
-  if (!m) HB_THROW("MJCF file '", path, "' could not be loaded: ", error);
-  return MjModelPtr(m);
+  return MjModelPtr(LoadMjcfFile(path, "MJCF file"));
 }
 
 std::vector<int> SiteIds(const mjModel* model, const std::vector<std::string>& site_names) {

@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kinematics.h"
 #include "core/marker_map.h"
 #include "core/options.h"
 

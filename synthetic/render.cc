@@ -15,6 +15,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "core/error.h"
+#include "core/kinematics.h"
 #include "synthetic/lens_rays.h"
 
 namespace hb {
@@ -489,9 +490,7 @@ RenderTrialSummary RenderTrial(const std::string& model_path,
                                const std::vector<std::vector<double>>& qpos_per_frame,
                                const Rig& rig, const std::string& output_dir,
                                const RenderOptions& options) {
-  char error[1000] = "";
-  mjModel* model = mj_loadXML(model_path.c_str(), nullptr, error, sizeof error);
-  if (!model) HB_THROW("RenderTrial: cannot load model '", model_path, "': ", error);
+  mjModel* model = LoadMjcfFile(model_path, "RenderTrial: cannot load model");
   std::unique_ptr<mjModel, void (*)(mjModel*)> owned(model, mj_deleteModel);
   return RenderTrial(model, qpos_per_frame, rig, output_dir, options);
 }

@@ -423,9 +423,15 @@ TEST(Precomputed, MmposeFrameIdsThatRepeatOrGoBackAreErrors) {
 
 TEST(Precomputed, AnAbsurdFrameIdIsAnErrorNotAnAllocation) {
   testing::TempDir dir;
+  // Beyond any frame id (kMaxFrameId, core/input_limits.h): refused as read.
   WriteMmpose(dir, {{1, 2}, {1, 2}, {1, 2000000000}});
   EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }),
-              AllOf(HasSubstr("camera 'c3' has frame id 2000000000"), HasSubstr("frames at most")));
+              AllOf(HasSubstr("c3.json: frame entry 1: frame_id = 2000000000"),
+                    HasSubstr("expected a frame id")));
+  // A valid id, but more frames than a trial may have: refused before allocating.
+  WriteMmpose(dir, {{1, 2}, {1, 2}, {1, 50000000}});
+  EXPECT_THAT(ErrorOf([&] { DetectMmpose(dir); }),
+              AllOf(HasSubstr("camera 'c3' has frame id 50000000"), HasSubstr("frames at most")));
 }
 
 TEST(Precomputed, BadCsvRows) {
@@ -445,7 +451,7 @@ TEST(Precomputed, BadCsvRows) {
   EXPECT_THAT(error_for(header + "0,c1,head,1,2,1.5\n"), HasSubstr("d.csv:2: confidence = 1.5"));
   EXPECT_THAT(error_for(header + "0,c1,head,1,2,0.5\n0,c1,head,1,2,0.5\n"),
               HasSubstr("d.csv:3: a second row for frame 0, camera c1, keypoint head"));
-  EXPECT_THAT(error_for(header + "-1,c1,head,1,2,0.5\n"), HasSubstr("is not a frame index"));
+  EXPECT_THAT(error_for(header + "-1,c1,head,1,2,0.5\n"), HasSubstr("expected a frame index"));
   EXPECT_THAT(error_for(header + "0,c1,head,1,2,0.5\n"), HasSubstr("no rows for camera 'c2'"));
 }
 

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -162,6 +163,43 @@ TEST(Cli, RigConvertWithUnitsWritesMetres) {
   ASSERT_EQ(back.size(), 4u);
   EXPECT_EQ(back[0].cam_from_world().t(), mm[0].cam_from_world().t());
   EXPECT_NEAR(back[1].cam_from_world().t().z(), 0.2601922, 1e-12);
+}
+
+// Malformed inputs through the real binary (docs/reliability.md "Malformed
+// inputs"): exit status 1 (docs/running.md "Exit status") and the file named
+// on stderr, for a sweep index beyond any integer (once std::out_of_range),
+// a YAML alias bomb, a zero-frame trial and a rig whose width OpenCV would
+// narrow.
+TEST(Cli, BadInputFilesExitWith1AndNameTheFile) {
+  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  testing::TempDir tmp;
+  const auto corpus = [](const std::string& f) {
+    return testing::SourcePath("tests/bad_inputs/" + f);
+  };
+  struct Run {
+    std::string args, file, text;
+  };
+  const std::vector<Run> runs = {
+      {"run " + corpus("experiment/sweep_index_too_large_for_integer.yaml") + " -o " +
+           tmp.File("a"),
+       "sweep_index_too_large_for_integer.yaml", "not 99999999999999999999999"},
+      {"run " + corpus("experiment/billion_laughs.yaml") + " -o " + tmp.File("b"),
+       "billion_laughs.yaml", "resource bomb"},
+      {"synth " + corpus("synth/zero_frames.yaml") + " -o " + tmp.File("c.h5"),
+       "zero_frames.yaml", "at least one frame"},
+      {"rig show " + corpus("rig_opencv/width_overflows_int32.yml"), "width_overflows_int32.yml",
+       "does not fit in 32 bits"},
+  };
+  for (const Run& r : runs) {
+    SCOPED_TRACE(r.args);
+    std::string out;
+    EXPECT_EQ(testing::RunCommand(exe + " " + r.args, &out), 1) << out;
+    EXPECT_THAT(out, HasSubstr("handbench: error: "));
+    EXPECT_THAT(out, HasSubstr(r.file));
+    EXPECT_THAT(out, HasSubstr(r.text));
+    EXPECT_THAT(out, Not(HasSubstr("internal error")));
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp.File("c.h5")));
 }
 
 TEST(Cli, ModelInfoOnAMissingFileNamesTheModel) {

@@ -57,7 +57,7 @@ TEST(YamlConfig, MissingFileIsAnError) {
     LoadYamlFile("/nonexistent/exp.yaml");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exp.yaml: cannot open"));
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exp.yaml: no such file"));
   }
 }
 

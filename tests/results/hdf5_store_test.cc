@@ -16,7 +16,9 @@
 namespace hb {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
+using testing::ErrorOf;
 
 Rig TwoCameraRig() {
   Camera a("cam_a", 2048, 1536, LensModel::FromName("OPENCV8"),
@@ -360,17 +362,23 @@ TEST(ResultFile, RoundTripsJointKindsAndReadsFilesWithout) {
 // The trial data hash (docs/hdf5_schema.md "Trial data hash"): a trial read
 // back hashes as written; records and /trials carry it, and files without it
 // read as "".
+// An "ok" record of detector d and method m on `trial_id`.
+TaskRecord OkRecord(const std::string& id, const std::string& trial_id) {
+  TaskRecord r;
+  r.id = id;
+  r.trial_id = trial_id;
+  r.detector = "d";
+  r.method = "m";
+  r.status = "ok";
+  return r;
+}
+
 TEST(ResultFile, RoundTripsTrialDataHashesAndReadsFilesWithout) {
   testing::TempDir dir;
   const std::string path = dir.File("h.h5");
   const Trial trial = MakeTrial(2);
   const std::string hash = TrialDataHashHex(trial, 30);
-  TaskRecord with;
-  with.id = "00000000000000a1";
-  with.trial_id = trial.id;
-  with.detector = "d";
-  with.method = "m";
-  with.status = "ok";
+  TaskRecord with = OkRecord("00000000000000a1", trial.id);
   with.trial_data_hash = hash;
   TaskRecord without = with;
   without.id = "00000000000000a2";
@@ -494,6 +502,76 @@ TEST(ResultFile, BadFilesGiveClearErrors) {
   EXPECT_THROW(ok.ReadTrial("nope"), Error);
   EXPECT_THROW(ok.ReadReconstruction("s01_A_1", "rtm_hand5", "dlt"), Error);
   EXPECT_THROW(ok.ReadMeta(), Error);
+}
+
+// What `handbench report` reads is validated (docs/reliability.md "Malformed
+// inputs"): a schema version it does not know, a task status other than ok /
+// failed, a confidence outside [0, 1] and a missing trial group are errors
+// naming the file and the object.
+TEST(ResultFile, ReportInputsAreValidated) {
+  testing::TempDir dir;
+  const Trial trial = MakeTrial(3);
+  const TaskRecord r = OkRecord("00000000000000b1", trial.id);
+  const auto make = [&](const std::string& name) {
+    const std::string path = dir.File(name);
+    ResultFile f = ResultFile::Create(path);
+    f.WriteMeta({"x: 1\n", 7, "v", {}, "results"});
+    f.WriteRig(trial.rig);
+    f.WriteTrial(trial);
+    f.WriteTaskRecord(r);
+    return path;
+  };
+  const auto open_h5 = [](const std::string& path) {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    EXPECT_GE(f, 0);
+    return f;
+  };
+
+  const std::string good = make("good.h5");
+  EXPECT_NO_THROW(ResultFile::Open(good).ReadMeta());
+  EXPECT_EQ(ResultFile::Open(good).ReadTaskRecord(r.id).status, "ok");
+
+  const std::string schema = make("schema_version_2.h5");
+  {
+    const hid_t f = open_h5(schema);
+    const hid_t g = H5Gopen2(f, "/meta", H5P_DEFAULT);
+    const hid_t a = H5Aopen(g, "schema_version", H5P_DEFAULT);
+    const int64_t two = 2;
+    EXPECT_GE(H5Awrite(a, H5T_NATIVE_INT64, &two), 0);
+    H5Aclose(a);
+    H5Gclose(g);
+    H5Fclose(f);
+  }
+  EXPECT_THAT(ErrorOf([&] { ResultFile::Open(schema).ReadMeta(); }),
+              AllOf(HasSubstr("schema_version_2.h5"), HasSubstr("schema_version = 2")));
+
+  const std::string status = make("status_maybe.h5");
+  OverwriteStringAttribute(status, "/tasks/" + r.id, "status", {"maybe"});
+  EXPECT_THAT(ErrorOf([&] { ResultFile::Open(status).ReadTaskRecord(r.id); }),
+              AllOf(HasSubstr("status_maybe.h5"), HasSubstr("status = 'maybe'"),
+                    HasSubstr("expected ok or failed")));
+
+  const std::string confidence = make("confidence_1_5.h5");
+  const std::string uvc = "/trials/" + trial.id + "/detections/rtm_hand5/uvc";
+  {
+    const hid_t f = open_h5(confidence);
+    const hid_t d = H5Dopen2(f, uvc.c_str(), H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    std::vector<double> values(5 * 2 * 28 * 3);
+    ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+    values[2] = 1.5;
+    EXPECT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  EXPECT_THAT(ErrorOf([&] {
+                ResultFile::Open(confidence).ReadObservations(trial.id, "rtm_hand5");
+              }),
+              AllOf(HasSubstr("confidence_1_5.h5"), HasSubstr("confidence = 1.5"),
+                    HasSubstr("[0, 1]")));
+
+  EXPECT_THAT(ErrorOf([&] { ResultFile::Open(good).ReadTrial("s09_A_1"); }),
+              AllOf(HasSubstr("good.h5"), HasSubstr("s09_A_1")));
 }
 
 TEST(ResultFile, RejectsNamesThatAreNotGroupNames) {

@@ -1,0 +1,6 @@
+name: bad
+seed: 1
+data: {source: synthetic, subjects: 1, trials_per_subject: 1, tasks: [A], duration_s: 1, rig: flir8, fps_hz: 30}
+detectors: 5
+methods:
+  - {name: m, plugin: dlt}

@@ -1,0 +1,2 @@
+name: dup
+keypoints: [a, b, a]

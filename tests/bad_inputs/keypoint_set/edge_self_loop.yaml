@@ -1,0 +1,3 @@
+name: e
+keypoints: [a, b]
+edges: [[a, a]]

@@ -1,0 +1,2 @@
+name: k
+keypoints: [a, '']

@@ -1,0 +1,3 @@
+name: k
+keypoints: [a, b]
+edgez: []

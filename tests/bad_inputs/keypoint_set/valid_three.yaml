@@ -1,0 +1,3 @@
+name: three
+keypoints: [a, b, c]
+edges: [[a, b], [b, c]]

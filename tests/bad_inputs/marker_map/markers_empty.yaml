@@ -1,0 +1,2 @@
+keypoint_set: arm_hand_28
+markers: {}

@@ -1,0 +1,1 @@
+keypoint_set: arm_hand_28

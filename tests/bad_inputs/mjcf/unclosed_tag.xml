@@ -1,0 +1,1 @@
+<mujoco model='m'><worldbody><body name='humerus' pos='0 0 0'><joint name='j' type='hinge'/><geom size='0.1'/></body></worldbody>
