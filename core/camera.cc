@@ -253,6 +253,10 @@ Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
   if ((lens_.IsOpenCv() || lens_.IsPinhole()) &&
       UnprojectOpenCv(intrinsics_, pixel[0], pixel[1], &fast))
     return fast.normalized();
+  return UnprojectWithMrcal(pixel);
+}
+
+Eigen::Vector3d Camera::UnprojectWithMrcal(const Eigen::Vector2d& pixel) const {
   mrcal_point3_t v;
   const mrcal_point2_t q = {{pixel[0], pixel[1]}};
   if (!mrcal_unproject(&v, &q, 1, &lens_.mrcal(), intrinsics_.data()))

@@ -118,6 +118,9 @@ class Camera {
   // other models: mrcal's iterative unprojection. Throws hb::Error when mrcal
   // cannot unproject (e.g. CAHVORE).
   Eigen::Vector3d Unproject(const Eigen::Vector2d& pixel) const;
+  // The same by mrcal_unproject for every model: the reference the Newton
+  // path is tested and benchmarked against.
+  Eigen::Vector3d UnprojectWithMrcal(const Eigen::Vector2d& pixel) const;
   // The same ray's direction in world (unit).
   Eigen::Vector3d UnprojectToWorld(const Eigen::Vector2d& pixel) const;
 

@@ -413,6 +413,15 @@ std::vector<double> CvNumbers(const cv::FileNode& node, const std::string& field
     const std::string dt_name = dt.isString() ? static_cast<std::string>(dt) : "";
     if (dt_name != "d" && dt_name != "f")
       HB_THROW(field, ".dt = '", dt_name, "': expected d or f (a floating-point matrix)");
+    // OpenCV allocates rows x cols before it reads the data: check the
+    // shape against the data first (a damaged `rows` would allocate GBs).
+    const cv::FileNode rows = node["rows"], cols = node["cols"];
+    if (!rows.isInt() || !cols.isInt())
+      HB_THROW(field, ": rows and cols of an !!opencv-matrix must be integers");
+    const int64_t r = static_cast<int>(rows), c = static_cast<int>(cols);
+    if (r < 0 || c < 0 || r * c != static_cast<int64_t>(node["data"].size()))
+      HB_THROW(field, ": rows x cols = ", r, " x ", c, " does not match the ", node["data"].size(),
+               " numbers of data");
     cv::Mat m;
     try {
       node >> m;

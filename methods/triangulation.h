@@ -1,8 +1,9 @@
 #pragma once
 
 // The numerical core of the triangulation methods (docs/methods/triangulation.md):
-// - a normalised, weighted DLT of one point from N views solved by SVD, with a
-//   status (Hartley & Zisserman 2004, 12.2);
+// - a normalised, weighted DLT of one point from N views (its smallest right
+//   singular vector, from the 4x4 normal equations), with a status (Hartley &
+//   Zisserman 2004, 12.2);
 // - the weighted geometric median of 3D points (Weiszfeld 1937, with the
 //   Vardi & Zhang 2000 fix for iterates that land on a data point);
 // - the robust pairwise scheme of Roy et al. (paper section E.1): DLT for
@@ -115,8 +116,9 @@ struct TriangulationResult {
 };
 
 // Weighted DLT of one point from `views` (Hartley & Zisserman 2004, 12.2),
-// solved by SVD (Eigen::JacobiSVD) in normalised camera coordinates and the
-// conditioned world of `rig`. Statuses, checked in this order:
+// solved in normalised camera coordinates and the conditioned world of `rig`
+// by the eigenvector of the smallest eigenvalue of A^T A (A the stacked 2N x 4
+// rows; within 1e-9 m of A's SVD, see the test). Statuses, checked in this order:
 // kTooFewViews (fewer than min_views counted views), kDegenerate (rays within
 // min_ray_angle_rad of parallel, rank < 3, or a point at infinity),
 // kBehindCamera (the point lies behind a counted view: ray . p_in_cam <= 0),
@@ -195,7 +197,9 @@ struct RobustTriangulationResult {
 // 5. the final DLT with view weights confidence_c * w_c.
 // With no valid pair the status is kBehindCamera when some pair was behind a
 // camera, kDegenerate otherwise (and kTooFewViews below min_views views).
-// Cost: O(N^2) 4x4 SVDs for N views; nothing combinatorial beyond pairs.
+// Cost: O(N^2) 3x3 solves and one 4x4 eigensolve for N views; nothing
+// combinatorial beyond pairs. No allocation beyond the result's
+// camera_weights (per-thread scratch buffers).
 RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
                                                  const std::vector<TriangulationView>& views,
                                                  const RobustParams& params);

@@ -313,12 +313,36 @@ std::vector<T> ReadDataset(hid_t loc, const std::string& name, std::vector<hsize
     HB_THROW(fname, ": missing dataset '", name, "'");
   Handle ds(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
             H5Dclose);
+  // HDF5 converts between numeric types silently (an integer dataset reads
+  // as doubles, a double one is truncated into integers): the stored class
+  // must be the one handbench writes (docs/hdf5_schema.md).
+  {
+    Handle type(H5Dget_type(ds.get()), H5Tclose);
+    const H5T_class_t cls = H5Tget_class(type.get());
+    const bool want_float = std::is_same_v<T, double>;
+    const H5T_class_t want = want_float ? H5T_FLOAT : H5T_INTEGER;
+    if (cls != want)
+      HB_THROW(fname, ": dataset '", name, "' holds ",
+               cls == H5T_FLOAT     ? "floating-point"
+               : cls == H5T_INTEGER ? "integer"
+               : cls == H5T_STRING  ? "string"
+                                    : "non-numeric",
+               " values, expected ", want_float ? "floating-point" : "integer",
+               " (the file was not written by handbench or is damaged)");
+  }
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
   std::vector<hsize_t> dims(std::max(rank, 0));
   H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  // Bounded before allocating: 2^31 values (16 GiB of doubles) is more than
+  // any dataset handbench writes for the longest trial the schema accepts.
+  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
   hsize_t total = 1;
-  for (hsize_t d : dims) total *= d;
+  for (hsize_t d : dims) {
+    if (d != 0 && total > kMaxValues / d)
+      HB_THROW(fname, ": dataset '", name, "' is larger than 2^31 values; the file is damaged");
+    total *= d;
+  }
   std::vector<T> out(total);
   if (total > 0)
     Checked(H5Dread(ds.get(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), fname,

@@ -8,7 +8,7 @@
 // hand-sized cloud (0.2 m cube) around the rig target, moving from frame to
 // frame; 3 px Gaussian noise per axis; 5% outliers (the detection moved in a
 // random direction by 10-200 px, confidence drawn lower); detections that
-// leave the image are missing. Target: >= 20,000 keypoint-frames/s per core
+// leave the image are missing. Target: >= 100,000 keypoint-frames/s per core
 // for robust_triangulation with 8 cameras.
 
 #include <benchmark/benchmark.h>
@@ -133,6 +133,32 @@ void BM_RobustTriangulatePointCore(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * all.size());
 }
 BENCHMARK(BM_RobustTriangulatePointCore)->Unit(benchmark::kMillisecond);
+
+// Undistortion of every detection of the scene: Camera::Unproject (Newton on
+// the OPENCV8 distortion) against mrcal_unproject, its reference, in the same
+// run. Items = detections.
+template <bool kMrcal>
+void BM_UnprojectDetections(benchmark::State& state) {
+  const Scene scene = MakeScene(20, 3.0, 0.05, 2);
+  const Observations2D& obs = scene.observations;
+  std::vector<std::pair<int, Eigen::Vector2d>> pixels;
+  for (int t = 0; t < obs.num_frames(); ++t)
+    for (int c = 0; c < obs.num_cameras(); ++c)
+      for (int j = 0; j < obs.num_keypoints(); ++j)
+        if (!obs.at(t, c, j).IsMissing())
+          pixels.emplace_back(c, Eigen::Vector2d(obs.at(t, c, j).u, obs.at(t, c, j).v));
+  for (auto _ : state)
+    for (const auto& [c, q] : pixels) {
+      const Eigen::Vector3d ray =
+          kMrcal ? scene.rig[c].UnprojectWithMrcal(q) : scene.rig[c].Unproject(q);
+      benchmark::DoNotOptimize(ray.data());
+    }
+  state.SetItemsProcessed(state.iterations() * pixels.size());
+}
+void BM_Unproject(benchmark::State& state) { BM_UnprojectDetections<false>(state); }
+void BM_UnprojectMrcalReference(benchmark::State& state) { BM_UnprojectDetections<true>(state); }
+BENCHMARK(BM_Unproject)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_UnprojectMrcalReference)->Unit(benchmark::kMicrosecond);
 
 // --- Sigma sweep -----------------------------------------------------------------
 

@@ -203,6 +203,7 @@ TEST(Camera, OpenCvUnprojectionAgreesWithMrcal) {
         const mrcal_point2_t mq = {{q[0], q[1]}};
         ASSERT_TRUE(mrcal_unproject(&v, &mq, 1, &lens.mrcal(), in.data()));
         const Eigen::Vector3d reference = Eigen::Vector3d(v.x, v.y, v.z).normalized();
+        EXPECT_EQ(cam.UnprojectWithMrcal(q), reference);
         const double reprojection = (cam.ProjectFromCamera(ray) - q).norm();
         const double angle = std::atan2(ray.cross(reference).norm(), ray.dot(reference));
         EXPECT_LT(reprojection, 1e-9) << "pixel " << q.transpose();

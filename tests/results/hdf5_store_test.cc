@@ -572,6 +572,27 @@ TEST(ResultFile, ReportInputsAreValidated) {
 
   EXPECT_THAT(ErrorOf([&] { ResultFile::Open(good).ReadTrial("s09_A_1"); }),
               AllOf(HasSubstr("good.h5"), HasSubstr("s09_A_1")));
+
+  // A dataset of the wrong class: detections stored as integers (HDF5 would
+  // convert them to doubles without a word).
+  const std::string dtype = make("uvc_as_integers.h5");
+  {
+    const hid_t f = open_h5(dtype);
+    ASSERT_GE(H5Ldelete(f, uvc.c_str(), H5P_DEFAULT), 0);
+    const hsize_t dims[4] = {5, 2, 28, 3};
+    const hid_t space = H5Screate_simple(4, dims, nullptr);
+    const hid_t d = H5Dcreate2(f, uvc.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                               H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    std::vector<int32_t> zeros(5 * 2 * 28 * 3, 0);
+    EXPECT_GE(H5Dwrite(d, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data()), 0);
+    H5Dclose(d);
+    H5Sclose(space);
+    H5Fclose(f);
+  }
+  EXPECT_THAT(ErrorOf([&] { ResultFile::Open(dtype).ReadObservations(trial.id, "rtm_hand5"); }),
+              AllOf(HasSubstr("uvc_as_integers.h5"), HasSubstr("'uvc' holds integer values"),
+                    HasSubstr("expected floating-point")));
 }
 
 TEST(ResultFile, RejectsNamesThatAreNotGroupNames) {
