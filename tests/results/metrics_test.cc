@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "tests/results/four_cameras.h"
 
 namespace hb {
 namespace {
@@ -25,17 +26,6 @@ Camera ExactPinhole(const std::string& name, const Eigen::Vector3d& t_cam_from_w
                 RigidTransform(Eigen::Vector3d::Zero(), t_cam_from_world));
 }
 
-// A camera at `center` looking at `target` (world y roughly down in the image).
-RigidTransform LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& target) {
-  const Eigen::Vector3d z = (target - center).normalized();
-  const Eigen::Vector3d x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d R;
-  R.row(0) = x.transpose();
-  R.row(1) = y.transpose();
-  R.row(2) = z.transpose();
-  return RigidTransform::FromRotationMatrix(R, -R * center);
-}
 
 // Two OPENCV8 cameras with distortion and a PINHOLE one, around (0, 0, 2).
 Rig GeneralRig() {
@@ -44,13 +34,14 @@ Rig GeneralRig() {
   cams.emplace_back("left", 1280, 1024, LensModel::FromName("OPENCV8"),
                     std::vector<double>{1100, 1105, 640.3, 511.7, -0.12, 0.05, 0.001,
                                         -0.0005, 0.01, 0.002, -0.001, 0.0005},
-                    LookAt({-0.8, -0.1, 0.3}, target));
+                    testing::LookAtYUp({-0.8, -0.1, 0.3}, target));
   cams.emplace_back("right", 1280, 1024, LensModel::FromName("OPENCV8"),
                     std::vector<double>{950, 948, 630.0, 520.2, 0.08, -0.02, -0.001, 0.0007,
                                         0.003, 0.0, 0.001, 0.0},
-                    LookAt({0.9, 0.05, 0.4}, target));
+                    testing::LookAtYUp({0.9, 0.05, 0.4}, target));
   cams.emplace_back("front", 640, 480, LensModel::FromName("PINHOLE"),
-                    std::vector<double>{600, 600, 319.5, 239.5}, LookAt({0, 0, 0}, target));
+                    std::vector<double>{600, 600, 319.5, 239.5},
+                    testing::LookAtYUp({0, 0, 0}, target));
   return Rig(std::move(cams));
 }
 
