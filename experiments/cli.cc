@@ -14,6 +14,7 @@
 #include "experiments/compare_command.h"
 #include "experiments/confidence_fit.h"
 #include "experiments/detector_stats_commands.h"
+#include "experiments/export_command.h"
 #include "experiments/model_commands.h"
 #include "experiments/reference_doc.h"
 #include "experiments/report_commands.h"
@@ -300,6 +301,34 @@ void AddCompareCommands(CLI::App& app, Action* action) {
   exp->callback([=] { *action = [=] { ExportTaskRecords(*results, *out, std::cerr); }; });
 }
 
+void AddExportCommand(CLI::App& app, Action* action) {
+  auto results = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto o = std::make_shared<ExportOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "export",
+      "Write a run's reconstructions as OpenSim .trc (keypoints) and .mot (joint angles) and "
+      "one tidy CSV (docs/export.md)");
+  cmd->add_option("RESULTS", *results, "combined results file (OUT/results.h5)")->required();
+  cmd->add_option("-o,--out", *out, "output directory")->required();
+  cmd->add_option("--format", o->formats, "formats: trc, mot, csv (comma separated)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"trc", "mot", "csv"}))
+      ->capture_default_str();
+  cmd->add_option("--axes", o->axes,
+                  "TRC axes: opensim = Y-up, (X,Y,Z) = (Y,Z,X) of the Z-up world; world = as "
+                  "stored")
+      ->check(CLI::IsMember({"opensim", "world"}))
+      ->capture_default_str();
+  cmd->add_option("--trc-units", o->trc_units, "TRC units: m or mm")
+      ->check(CLI::IsMember({"m", "mm"}))
+      ->capture_default_str();
+  cmd->add_option("--trial", o->trial, "only this trial");
+  cmd->add_option("--detector", o->detector, "only this detector (label)");
+  cmd->add_option("--method", o->method, "only this method");
+  cmd->callback([=] { *action = [=] { ExportResults(*results, *out, *o, std::cerr); }; });
+}
+
 void AddDetectorStatsCommand(CLI::App& app, Action* action) {
   auto config = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("detector_stats_out");
@@ -392,6 +421,7 @@ int RunCli(int argc, char** argv) {
   AddReportCommand(app, &action);
   AddCalibrateCommand(app, &action);
   AddCompareCommands(app, &action);
+  AddExportCommand(app, &action);
   AddDetectorStatsCommand(app, &action);
   AddConfidenceFitCommand(app, &action);
   // CLI11 reports an unknown subcommand as "A subcommand is required": name it

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/input_limits.h"
+#include "core/text_file.h"
 
 namespace hb {
 
@@ -104,6 +105,64 @@ Points3D Pose2SimTrcToWorld(const Points3D& trc_points) {
     for (int m = 0; m < trc_points.num_points(); ++m) {
       const Eigen::Vector3d p = trc_points.at(t, m);
       out.at(t, m) = Eigen::Vector3d(p.z(), p.x(), p.y());
+    }
+  return out;
+}
+
+void WriteTrc(const TrcData& trc, const std::string& name, const std::string& path) {
+  double scale;
+  if (trc.units == "m")
+    scale = 1;
+  else if (trc.units == "mm")
+    scale = 1e3;
+  else
+    HB_THROW(path, ": TRC units '", trc.units, "' (known: m, mm)");
+  const int num_frames = trc.points.num_frames();
+  const int num_markers = trc.points.num_points();
+  if (static_cast<int>(trc.markers.size()) != num_markers ||
+      static_cast<int>(trc.frame_numbers.size()) != num_frames ||
+      static_cast<int>(trc.times_s.size()) != num_frames)
+    HB_THROW(path, ": ", trc.markers.size(), " marker names, ", trc.frame_numbers.size(),
+             " frame numbers and ", trc.times_s.size(), " times for ", num_frames, " frames of ",
+             num_markers, " markers");
+  if (num_markers < 1) HB_THROW(path, ": a TRC file needs at least one marker");
+  for (const std::string& m : trc.markers)
+    if (m.empty() || m.find_first_of("\t\r\n") != std::string::npos)
+      HB_THROW(path, ": marker name '", m, "' is empty or holds a tab or line break");
+  std::ostringstream out;
+  out.precision(17);
+  out << "PathFileType\t4\t(X/Y/Z)\t" << name << "\n";
+  out << "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+         "OrigDataStartFrame\tOrigNumFrames\n";
+  const int first_frame = num_frames > 0 ? trc.frame_numbers[0] : 1;
+  out << trc.data_rate_hz << "\t" << trc.data_rate_hz << "\t" << num_frames << "\t"
+      << num_markers << "\t" << trc.units << "\t" << trc.data_rate_hz << "\t" << first_frame
+      << "\t" << num_frames << "\n";
+  out << "Frame#\tTime";
+  for (const std::string& m : trc.markers) out << "\t" << m << "\t\t";
+  out << "\n\t";
+  for (int m = 1; m <= num_markers; ++m) out << "\tX" << m << "\tY" << m << "\tZ" << m;
+  out << "\n";
+  for (int t = 0; t < num_frames; ++t) {
+    out << trc.frame_numbers[t] << "\t" << trc.times_s[t];
+    for (int m = 0; m < num_markers; ++m) {
+      const Eigen::Vector3d p = trc.points.at(t, m);
+      for (int k = 0; k < 3; ++k) {
+        out << "\t";
+        if (std::isfinite(p[k])) out << scale * p[k];
+      }
+    }
+    out << "\n";
+  }
+  WriteTextFileAtomically(path, out.str());
+}
+
+Points3D WorldToOpenSimTrc(const Points3D& world_points) {
+  Points3D out(world_points.num_frames(), world_points.num_points());
+  for (int t = 0; t < world_points.num_frames(); ++t)
+    for (int m = 0; m < world_points.num_points(); ++m) {
+      const Eigen::Vector3d p = world_points.at(t, m);
+      out.at(t, m) = Eigen::Vector3d(p.y(), p.z(), p.x());
     }
   return out;
 }
