@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/angles.h"
 #include "core/error.h"
 
 namespace hb {
@@ -107,7 +108,7 @@ std::string DeterminacySummary(const Reconstruction& r) {
         q < r.joint_kinds.size() && CoordinateKindUnit(r.joint_kinds[q]) == CoordinateUnit::kMetre;
     const double v = q < r.joint_std.size() ? r.joint_std[q] : std::nan("");
     char buf[64];
-    std::snprintf(buf, sizeof(buf), "%.1f %s", v * (metres ? 1000 : 180 / M_PI),
+    std::snprintf(buf, sizeof(buf), "%.1f %s", (metres ? v * 1000 : RadToDeg(v)),
                   metres ? "mm" : "deg");
     weak.push_back(StrCat(r.joint_names[q], " (std ", buf, ")"));
   }

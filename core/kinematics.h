@@ -112,8 +112,8 @@ struct Coordinate {
   double upper = INFINITY;
   double neutral = 0;        // value in the model's reference pose (qpos0)
   // Limits in degrees for angular coordinates (metres for translations).
-  double lower_display() const { return unit == CoordinateUnit::kRadian ? lower * 180 / M_PI : lower; }
-  double upper_display() const { return unit == CoordinateUnit::kRadian ? upper * 180 / M_PI : upper; }
+  double lower_display() const { return unit == CoordinateUnit::kRadian ? RadToDeg(lower) : lower; }
+  double upper_display() const { return unit == CoordinateUnit::kRadian ? RadToDeg(upper) : upper; }
 };
 
 // One body of the tree (index 0 is the world).
@@ -370,4 +370,5 @@ Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& r);
 
 }  // namespace hb
 
+#include "core/angles.h"
 #include "core/kinematics_impl.h"

@@ -28,7 +28,6 @@
 #include <limits>
 #include <set>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "core/config.h"
@@ -110,17 +109,69 @@ std::string ParseString(const ConfigNode& node, const std::string& key);
 template <typename T>
 class OptionFields {
  public:
-  using Member = std::variant<double T::*, int T::*, bool T::*, std::string T::*,
-                              uint64_t T::*, std::vector<double> T::*,
-                              std::vector<int> T::*, std::vector<std::string> T::*>;
-
   explicit OptionFields(std::string struct_name) : struct_name_(std::move(struct_name)) {}
 
+  // One field: `name` in YAML, `member` in T. Types: double, int, bool,
+  // std::string, uint64_t and vectors of double, int and std::string.
   template <typename M>
   OptionFields& Add(std::string name, M T::*member, std::string unit, std::string doc,
                     Rule rule = Rule::None()) {
-    fields_.push_back({std::move(name), Member(member), std::move(unit), std::move(doc),
-                       std::move(rule)});
+    Field f;
+    f.name = std::move(name);
+    f.unit = std::move(unit);
+    f.doc = std::move(doc);
+    f.rule = std::move(rule);
+    f.set = [member](const ConfigNode& n, const std::string& key, T* o) {
+      SetValue(n, key, &(o->*member));
+    };
+    f.dump = [member](const T& o) { return ToNode(o.*member); };
+    f.check = [member](const T& o, const std::string& struct_name, const std::string& field,
+                       const Rule& r) { CheckValue(struct_name, field, r, o.*member); };
+    f.type = [member](const T& o) { return std::string(TypeName(o.*member)); };
+    f.text = [member](const T& o) { return Text(o.*member); };
+    fields_.push_back(std::move(f));
+    return *this;
+  }
+
+  // Every field of the sub-struct `T::*member` as a field of T, named
+  // prefix + its name, documented doc_prefix + its doc, with its unit and
+  // rule: options that belong together are declared once, in their own
+  // struct, and reached from YAML through the struct that holds them. Check
+  // names the field as T's ("EndToEndOptions::mlp_iterations = 0. ...").
+  template <typename S>
+  OptionFields& AddGroup(const std::string& prefix, S T::*member, const OptionFields<S>& sub,
+                         const std::string& doc_prefix = "") {
+    for (const typename OptionFields<S>::Field& g : sub.fields_) {
+      Field f;
+      f.name = prefix + g.name;
+      f.unit = g.unit;
+      f.doc = doc_prefix + g.doc;
+      f.rule = g.rule;
+      f.set = [member, set = g.set](const ConfigNode& n, const std::string& key, T* o) {
+        set(n, key, &(o->*member));
+      };
+      f.dump = [member, dump = g.dump](const T& o) { return dump(o.*member); };
+      f.check = [member, check = g.check](const T& o, const std::string& struct_name,
+                                          const std::string& field, const Rule& r) {
+        check(o.*member, struct_name, field, r);
+      };
+      f.type = [member, type = g.type](const T& o) { return type(o.*member); };
+      f.text = [member, text = g.text](const T& o) { return text(o.*member); };
+      fields_.push_back(std::move(f));
+    }
+    return *this;
+  }
+
+  // A preset: options that start from values a few keys select (e.g.
+  // end_to_end's mlp_preset, synthetic_error's preset and world). Apply
+  // sets each key of `keys` the config holds, in this order, calling
+  // apply(options) after each (an hb::Error it throws, e.g. for an unknown
+  // preset, is reported at that key's file:line); with none of them given,
+  // apply(options) runs once on the defaults. Every key of the map is
+  // applied after that, so explicit keys win over the preset.
+  OptionFields& Preset(std::vector<std::string> keys, std::function<void(T*)> apply) {
+    preset_keys_ = std::move(keys);
+    preset_ = std::move(apply);
     return *this;
   }
 
@@ -132,14 +183,32 @@ class OptionFields {
     return names;
   }
 
-  // Sets fields from a map node. Keys in `ignored` (e.g. "name", "plugin") are
-  // skipped; any other key must be a field.
+  // Sets fields from a map node (the preset first, see Preset). Keys in
+  // `ignored` (e.g. "name", "plugin") are skipped; any other key must be a
+  // field.
   void Apply(const ConfigNode& node, T* options,
              const std::set<std::string>& ignored = {}) const {
-    if (node.IsNull()) return;
-    if (!node.IsMap())
+    if (!node.IsNull() && !node.IsMap())
       HB_THROW(node.Where(), ": options of ", struct_name_, " must be a map, got ",
                ConfigNode::KindName(node.kind()));
+    if (preset_) {
+      bool given = false;
+      for (const std::string& key : preset_keys_) {
+        const ConfigNode* p = node.IsMap() ? node.Find(key) : nullptr;
+        if (!p) continue;
+        const Field* f = FindField(key);
+        HB_CHECK(f != nullptr, "preset key '", key, "' is not a field of ", struct_name_);
+        f->set(*p, key, options);
+        try {
+          preset_(options);
+        } catch (const Error& e) {
+          HB_THROW(p->Where(), ": key '", key, "': ", e.what());
+        }
+        given = true;
+      }
+      if (!given) preset_(options);
+    }
+    if (node.IsNull()) return;
     for (const ConfigNode::Entry& e : node.entries()) {
       if (ignored.count(e.key)) continue;
       const Field* f = FindField(e.key);
@@ -148,24 +217,21 @@ class OptionFields {
         known.insert(known.end(), ignored.begin(), ignored.end());
         ThrowUnknownKey(e.key_mark.ToString(), struct_name_, e.key, known);
       }
-      std::visit([&](auto member) { SetValue(e.value, e.key, &(options->*member)); },
-                 f->member);
+      f->set(e.value, e.key, options);
     }
   }
 
   // The effective options as a map node, in field order.
   ConfigNode Dump(const T& options) const {
     ConfigNode out = ConfigNode::Map();
-    for (const Field& f : fields_)
-      std::visit([&](auto member) { out.Set(f.name, ToNode(options.*member)); }, f.member);
+    for (const Field& f : fields_) out.Set(f.name, f.dump(options));
     return out;
   }
 
   // Checks every rule (and that no double is NaN). Throws
   // "Struct::field = value. Violated constraint: rule".
   void Check(const T& options) const {
-    for (const Field& f : fields_)
-      std::visit([&](auto member) { CheckValue(f, options.*member); }, f.member);
+    for (const Field& f : fields_) f.check(options, struct_name_, f.name, f.rule);
   }
 
   std::vector<FieldInfo> Describe(const T& defaults = T()) const {
@@ -176,24 +242,29 @@ class OptionFields {
       info.unit = f.unit;
       info.doc = f.doc;
       info.rule = f.rule.kind == Rule::Kind::kNone ? "" : f.rule.Describe(f.name);
-      std::visit(
-          [&](auto member) {
-            info.type = TypeName(defaults.*member);
-            info.default_value = Text(defaults.*member);
-          },
-          f.member);
+      info.type = f.type(defaults);
+      info.default_value = f.text(defaults);
       out.push_back(std::move(info));
     }
     return out;
   }
 
  private:
+  template <typename U>
+  friend class OptionFields;
+
+  // A field, type-erased: what Add knows about its member, as functions of
+  // the whole options struct (AddGroup composes them with a sub-struct's).
   struct Field {
     std::string name;
-    Member member;
     std::string unit;
     std::string doc;
     Rule rule;
+    std::function<void(const ConfigNode&, const std::string&, T*)> set;
+    std::function<ConfigNode(const T&)> dump;
+    std::function<void(const T&, const std::string&, const std::string&, const Rule&)> check;
+    std::function<std::string(const T&)> type;
+    std::function<std::string(const T&)> text;
   };
 
   const Field* FindField(const std::string& name) const {
@@ -273,36 +344,39 @@ class OptionFields {
     return seq;
   }
 
-  [[noreturn]] void Violated(const Field& f, const std::string& value) const {
-    HB_THROW(struct_name_, "::", f.name, " = ", value,
-             ". Violated constraint: ", f.rule.Describe(f.name));
+  [[noreturn]] static void Violated(const std::string& struct_name, const std::string& field,
+                                    const Rule& rule, const std::string& value) {
+    HB_THROW(struct_name, "::", field, " = ", value, ". Violated constraint: ", rule.Describe(field));
   }
-  void CheckValue(const Field& f, double x) const {
-    if (std::isnan(x)) HB_THROW(struct_name_, "::", f.name, " = nan. Violated constraint: ",
-                                f.name, " must be a number");
-    if (!f.rule.Accepts(x)) Violated(f, FormatDouble(x));
+  static void CheckValue(const std::string& s, const std::string& f, const Rule& r, double x) {
+    if (std::isnan(x)) HB_THROW(s, "::", f, " = nan. Violated constraint: ", f, " must be a number");
+    if (!r.Accepts(x)) Violated(s, f, r, FormatDouble(x));
   }
-  void CheckValue(const Field& f, int x) const {
-    if (!f.rule.Accepts(static_cast<double>(x))) Violated(f, std::to_string(x));
+  static void CheckValue(const std::string& s, const std::string& f, const Rule& r, int x) {
+    if (!r.Accepts(static_cast<double>(x))) Violated(s, f, r, std::to_string(x));
   }
-  void CheckValue(const Field& f, uint64_t x) const {
-    if (!f.rule.Accepts(static_cast<double>(x))) Violated(f, std::to_string(x));
+  static void CheckValue(const std::string& s, const std::string& f, const Rule& r, uint64_t x) {
+    if (!r.Accepts(static_cast<double>(x))) Violated(s, f, r, std::to_string(x));
   }
-  void CheckValue(const Field&, bool) const {}
-  void CheckValue(const Field& f, const std::string& s) const {
-    if (!f.rule.Accepts(s)) Violated(f, "'" + s + "'");
+  static void CheckValue(const std::string&, const std::string&, const Rule&, bool) {}
+  static void CheckValue(const std::string& s, const std::string& f, const Rule& r,
+                         const std::string& x) {
+    if (!r.Accepts(x)) Violated(s, f, r, "'" + x + "'");
   }
   template <typename E>
-  void CheckValue(const Field& f, const std::vector<E>& v) const {
-    if (f.rule.kind == Rule::Kind::kNonEmpty) {
-      if (v.empty()) Violated(f, "[]");
+  static void CheckValue(const std::string& s, const std::string& f, const Rule& r,
+                         const std::vector<E>& v) {
+    if (r.kind == Rule::Kind::kNonEmpty) {
+      if (v.empty()) Violated(s, f, r, "[]");
       return;
     }
-    for (const E& e : v) CheckValue(f, e);
+    for (const E& e : v) CheckValue(s, f, r, e);
   }
 
   std::string struct_name_;
   std::vector<Field> fields_;
+  std::vector<std::string> preset_keys_;
+  std::function<void(T*)> preset_;
 };
 
 }  // namespace hb

@@ -78,31 +78,18 @@ class Registry {
   std::vector<Entry> entries_;
 };
 
-// Whether Options has `static Options FromConfig(const ConfigNode&)` (a
-// plugin whose options have a preset: the preset first, explicit keys on top).
-template <typename Options, typename = void>
-struct HasFromConfig : std::false_type {};
-template <typename Options>
-struct HasFromConfig<Options,
-                     std::void_t<decltype(Options::FromConfig(std::declval<const ConfigNode&>()))>>
-    : std::true_type {};
-
 // A plugin's options from its config node into *options (default
-// constructed): Options::FromConfig when it has one, else every key applied
-// to the defaults; then Check().
+// constructed): every key applied to the defaults (a preset first, where the
+// field list has one: OptionFields::Preset), then Check().
 template <typename Options>
 void ReadPluginOptions(const ConfigNode& node, Options* options) {
-  if constexpr (HasFromConfig<Options>::value) {
-    *options = Options::FromConfig(node);
-  } else {
-    Options::Fields().Apply(node, options, PluginMetaKeys());
-    options->Check();
-  }
+  Options::Fields().Apply(node, options, PluginMetaKeys());
+  options->Check();
 }
 
 // Registers plugin Impl, constructible from Options, where Options has
 // `static const OptionFields<Options>& Fields()` and `void Check() const`
-// (and optionally FromConfig, see HasFromConfig). The effective options
+// (see ReadPluginOptions). The effective options
 // dumped for task ids are the ones the plugin runs with.
 template <typename Impl, typename Options, typename Interface>
 void RegisterPlugin(Registry<Interface>* registry, const std::string& name,

@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/rig_toml.h"
@@ -913,7 +914,7 @@ void CheckSamePoses(const Rig& rig, const std::string& source, std::vector<RigFi
       const double baseline = (a.CenterInWorld() - b.CenterInWorld()).norm();
       if (!(baseline < kSamePoseM)) continue;
       const Eigen::Matrix3d relative = a.cam_from_world().R() * b.cam_from_world().R().transpose();
-      const double angle_deg = Eigen::AngleAxisd(relative).angle() * 180 / M_PI;
+      const double angle_deg = RadToDeg(Eigen::AngleAxisd(relative).angle());
       const std::string pair = StrCat(source, ": cameras '", a.name(), "' and '", b.name(), "'");
       if (angle_deg < kSamePoseDeg) {
         const bool same_intrinsics = a.lens() == b.lens() && a.intrinsics() == b.intrinsics() &&

@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/marker_map.h"
 #include "core/options.h"
@@ -92,7 +93,7 @@ constexpr double kLimitTolerance = 1e-9;
 
 // Degrees or metres of a joint value (rad or m).
 double Display(const KinematicJoint& j, double v) {
-  return j.kind == JointKind::kHinge ? v * 180 / M_PI : v;
+  return j.kind == JointKind::kHinge ? RadToDeg(v) : v;
 }
 std::string JointUnit(const KinematicJoint& j) { return j.kind == JointKind::kHinge ? "deg" : "m"; }
 
@@ -162,7 +163,7 @@ std::vector<std::string> CouplingRangeProblems(const KinematicModel& model) {
     if (!dep.limited) continue;
     if (k.independent >= 0 && !model.joints()[k.independent].limited) continue;
     const auto [vmin, vmax] = CouplingImage(model, k);
-    const double tol = kLimitTolerance * (dep.kind == JointKind::kHinge ? M_PI / 180 : 1);
+    const double tol = kLimitTolerance * (dep.kind == JointKind::kHinge ? kRadiansPerDegree : 1);
     if (vmin >= dep.lower - tol && vmax <= dep.upper + tol) continue;
     const auto range = [&](const KinematicJoint& j, double a, double b) {
       return StrCat("[", LimitText(Display(j, a)), ", ", LimitText(Display(j, b)), "] ",
@@ -297,7 +298,7 @@ Eigen::VectorXd ParsePoseAssignments(const KinematicModel& model,
       HB_THROW("--set '", text, "': ", FormatDouble(value), " ", UnitName(c),
                " is outside the range of '", name, "': ", LimitText(c.lower_display()), " .. ",
                LimitText(c.upper_display()), " ", UnitName(c));
-    q[index] = c.unit == CoordinateUnit::kRadian ? value * M_PI / 180 : value;
+    q[index] = c.unit == CoordinateUnit::kRadian ? DegToRad(value) : value;
   }
   return q;
 }

@@ -18,6 +18,7 @@
 #include <set>
 #include <tuple>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "experiments/experiment.h"
 #include "experiments/plugins.h"
@@ -435,7 +436,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
       if (analysed && rec->joint_determinacy[q] == Determinacy::kWeak &&
           q < rec->joint_std.size()) {
         char buf[64];
-        std::snprintf(buf, sizeof(buf), " (weak: std %.1f deg)", rec->joint_std[q] * 180 / M_PI);
+        std::snprintf(buf, sizeof(buf), " (weak: std %.1f deg)", RadToDeg(rec->joint_std[q]));
         series.label += buf;
       }
       const bool gt = s == 0 && trial.ground_truth && sources[0].label == "ground truth";
@@ -445,7 +446,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
       series.line_width_px = gt ? 1.5 : 2;
       for (int t = 0; t < T; ++t) {
         series.x.push_back(t < static_cast<int>(time.size()) ? time[t] : t);
-        series.y.push_back((*sources[s].values)[t * Q + q] * 180 / M_PI);
+        series.y.push_back(RadToDeg((*sources[s].values)[t * Q + q]));
       }
       p.series.push_back(series);
     }

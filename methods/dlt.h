@@ -7,18 +7,16 @@
 
 #include "core/options.h"
 #include "core/plugins.h"
+#include "methods/view_selection.h"
 
 namespace hb {
 
 struct DltOptions {
-  // Detections with a confidence below this are ignored (missing ones, with
-  // confidence 0, always are). The others weight their DLT rows by their
+  // Which detections take part (min_confidence; missing ones never do) and
+  // when a point counts as seen (keys min_confidence, min_cameras,
+  // min_ray_angle_deg). The detections kept weight their DLT rows by their
   // confidence.
-  double min_confidence = 0;
-  // Fewer cameras than this seeing a point -> status too_few_views.
-  int min_cameras = 2;
-  // Lines of sight closer to parallel than this -> status degenerate. Degrees.
-  double min_ray_angle_deg = 1;
+  ViewSelectionOptions views;
   // Worker threads over frames; 0 = hardware concurrency. Results are
   // bit-identical for any value (frames are independent).
   int num_threads = 0;

@@ -467,30 +467,32 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
   static const auto* f =
       &(*new OptionFields<O>("BSplineTrajectoryOptions"))
            .Add("knot_spacing_frames", &O::knot_spacing_frames, "frames",
-                "B-spline knot spacing in mean frame intervals", Rule::Positive())
+                "knot spacing in mean frame intervals", Rule::Positive())
            .Add("max_iterations", &O::max_iterations, "", "Levenberg-Marquardt iteration limit",
                 Rule::AtLeast(1))
            .Add("function_tolerance", &O::function_tolerance, "",
-                "Ceres: stop when the relative cost decrease is below this", Rule::Positive())
+                "stop when the relative cost decrease is below this", Rule::Positive())
            .Add("parameter_tolerance", &O::parameter_tolerance, "",
-                "Ceres: stop when the relative step is below this", Rule::Positive())
+                "stop when the relative step size is below this", Rule::Positive())
            .Add("gradient_tolerance", &O::gradient_tolerance, "",
-                "Ceres: stop when the projected gradient's max-norm is below this",
+                "stop when the max-norm of the projected gradient is below this",
                 Rule::Positive())
+           .Add("compress_residuals", &O::compress_residuals, "",
+                "compress each (frame, keypoint) block's rows to 4 (exact for the "
+                "Gauss-Newton model)")
+           .Add("init_smoothing", &O::init_smoothing, "",
+                "second-difference smoothing of the initial control-point fit",
+                Rule::NonNegative())
            .Add("linear_solver", &O::linear_solver, "", "linear solver of the LM steps",
                 Rule::OneOf({"sparse_normal_cholesky", "sparse_schur"}))
            .Add("sparse_library", &O::sparse_library, "",
-                "sparse Cholesky library: eigen_sparse (single-threaded) or suite_sparse (CHOLMOD)",
+                "sparse Cholesky library, eigen_sparse (single-threaded) or suite_sparse",
                 Rule::OneOf({"eigen_sparse", "suite_sparse"}))
-           .Add("compress_residuals", &O::compress_residuals, "",
-                "compress each (frame, keypoint) block to 4 rows (exact Gauss-Newton model)")
            .Add("min_scale", &O::min_scale, "", "lower bound of every scale", Rule::Positive())
            .Add("max_scale", &O::max_scale, "", "upper bound of every scale", Rule::Positive())
-           .Add("init_smoothing", &O::init_smoothing, "",
-                "second-difference smoothing of the initial least-squares spline fit",
-                Rule::NonNegative())
            .Add("num_threads", &O::num_threads, "",
-                "solver threads; 1 = bit-reproducible, > 1 is not", Rule::AtLeast(1));
+                "solver threads; 1 = bit-reproducible, > 1 is faster but not",
+                Rule::AtLeast(1));
   return *f;
 }
 
@@ -737,116 +739,30 @@ const OptionFields<EndToEndOptions>& EndToEndOptions::Fields() {
            .Add("min_confidence", &O::min_confidence, "",
                 "detections below this confidence are ignored (also by the two-stage init)",
                 Rule::UnitInterval())
-           .Add("knot_spacing_frames", &O::knot_spacing_frames, "frames",
-                "bspline: knot spacing in mean frame intervals", Rule::Positive())
-           .Add("max_iterations", &O::max_iterations, "",
-                "bspline: Levenberg-Marquardt iteration limit", Rule::AtLeast(1))
-           .Add("function_tolerance", &O::function_tolerance, "",
-                "bspline: stop when the relative cost decrease is below this", Rule::Positive())
-           .Add("parameter_tolerance", &O::parameter_tolerance, "",
-                "bspline: stop when the relative step size is below this", Rule::Positive())
-           .Add("gradient_tolerance", &O::gradient_tolerance, "",
-                "bspline: stop when the max-norm of the projected gradient is below this",
-                Rule::Positive())
-           .Add("compress_residuals", &O::compress_residuals, "",
-                "bspline: compress each (frame, keypoint) block's rows to 4 (exact for the "
-                "Gauss-Newton model)")
-           .Add("init_smoothing", &O::init_smoothing, "",
-                "bspline: second-difference smoothing of the initial control-point fit",
-                Rule::NonNegative())
-           .Add("linear_solver", &O::linear_solver, "", "bspline: linear solver of the LM steps",
-                Rule::OneOf({"sparse_normal_cholesky", "sparse_schur"}))
-           .Add("sparse_library", &O::sparse_library, "",
-                "bspline: sparse Cholesky library, eigen_sparse (single-threaded) or suite_sparse",
-                Rule::OneOf({"eigen_sparse", "suite_sparse"}))
-           .Add("min_scale", &O::min_scale, "", "lower bound of every scale", Rule::Positive())
-           .Add("max_scale", &O::max_scale, "", "upper bound of every scale", Rule::Positive())
-           .Add("num_threads", &O::num_threads, "",
-                "bspline: solver threads; 1 = bit-reproducible, > 1 is faster but not",
-                Rule::AtLeast(1))
+           .AddGroup("", &O::bspline, BSplineTrajectoryOptions::Fields(), "bspline: ")
            .Add("mlp_preset", &O::mlp_preset, "",
                 "mlp: preset the mlp_ fields start from, default (CPU sizes) or paper (F.5 sizes); "
                 "explicit mlp_ keys win",
                 Rule::OneOf({"default", "paper"}))
-           .Add("mlp_hidden_widths", &O::mlp_hidden_widths, "", "mlp: hidden layer widths",
-                Rule::AtLeast(1))
-           .Add("mlp_encoding_frequencies", &O::mlp_encoding_frequencies, "",
-                "mlp: sinusoid frequencies of the positional encoding", Rule::AtLeast(1))
-           .Add("mlp_iterations", &O::mlp_iterations, "", "mlp: AdamW iterations", Rule::AtLeast(1))
-           .Add("mlp_learning_rate_initial", &O::mlp_learning_rate_initial, "",
-                "mlp: learning rate at the first iteration", Rule::Positive())
-           .Add("mlp_learning_rate_final", &O::mlp_learning_rate_final, "",
-                "mlp: learning rate at the last iteration (exponential decay)", Rule::Positive())
-           .Add("mlp_beta1", &O::mlp_beta1, "", "mlp: AdamW first-moment decay",
-                Rule::Range(0, 1, false, true))
-           .Add("mlp_beta2", &O::mlp_beta2, "", "mlp: AdamW second-moment decay",
-                Rule::Range(0, 1, false, true))
-           .Add("mlp_epsilon", &O::mlp_epsilon, "", "mlp: AdamW denominator epsilon",
-                Rule::Positive())
-           .Add("mlp_weight_decay", &O::mlp_weight_decay, "",
-                "mlp: AdamW decoupled weight decay (network weights only)", Rule::NonNegative())
-           .Add("mlp_pretrain_iterations", &O::mlp_pretrain_iterations, "",
-                "mlp: supervised iterations on the initial trajectory first", Rule::NonNegative());
+           .AddGroup("mlp_", &O::mlp, MlpTrajectoryOptions::Fields(), "mlp: ")
+           .Preset({"mlp_preset"}, [](O* o) { o->ApplyMlpPreset(); });
   return *f;
 }
 
 void EndToEndOptions::Check() const {
   Fields().Check(*this);
-  BSpline().Check();
-  Mlp().Check();
-}
-
-namespace {
-
-// The one correspondence between EndToEndOptions' mlp_ fields and
-// MlpTrajectoryOptions: f(mlp_ field, MlpTrajectoryOptions field) for each.
-template <typename E, typename M, typename F>
-void ForEachMlpField(E& e, M& m, F f) {
-  f(e.mlp_hidden_widths, m.hidden_widths);
-  f(e.mlp_encoding_frequencies, m.encoding_frequencies);
-  f(e.mlp_iterations, m.iterations);
-  f(e.mlp_learning_rate_initial, m.learning_rate_initial);
-  f(e.mlp_learning_rate_final, m.learning_rate_final);
-  f(e.mlp_beta1, m.beta1);
-  f(e.mlp_beta2, m.beta2);
-  f(e.mlp_epsilon, m.epsilon);
-  f(e.mlp_weight_decay, m.weight_decay);
-  f(e.mlp_pretrain_iterations, m.pretrain_iterations);
-}
-
-}  // namespace
-
-MlpTrajectoryOptions EndToEndOptions::Mlp() const {
-  MlpTrajectoryOptions o;
-  ForEachMlpField(*this, o, [](const auto& mine, auto& theirs) { theirs = mine; });
-  return o;
+  bspline.Check();
+  mlp.Check();
 }
 
 void EndToEndOptions::ApplyMlpPreset() {
-  MlpTrajectoryOptions p;
   if (mlp_preset == "paper") {
-    p = MlpTrajectoryOptions::PaperPreset();
-  } else if (mlp_preset != "default") {
+    mlp = MlpTrajectoryOptions::PaperPreset();
+  } else if (mlp_preset == "default") {
+    mlp = MlpTrajectoryOptions();
+  } else {
     HB_THROW(UnknownNameMessage("end_to_end mlp_preset", mlp_preset, {"default", "paper"}));
   }
-  ForEachMlpField(*this, p, [](auto& mine, const auto& theirs) { mine = theirs; });
-}
-
-EndToEndOptions EndToEndOptions::FromConfig(const ConfigNode& node) {
-  EndToEndOptions o;
-  if (node.IsMap()) {
-    if (const ConfigNode* p = node.Find("mlp_preset")) {
-      o.mlp_preset = ParseString(*p, "mlp_preset");
-      try {
-        o.ApplyMlpPreset();
-      } catch (const Error& e) {
-        HB_THROW(p->Where(), ": key 'mlp_preset': ", e.what());
-      }
-    }
-  }
-  Fields().Apply(node, &o, PluginMetaKeys());
-  o.Check();
-  return o;
 }
 
 ReprojectionObjectiveOptions EndToEndOptions::Objective() const {
@@ -870,23 +786,6 @@ ReprojectionObjectiveOptions EndToEndOptions::ObjectiveForInitErrors(const std::
   return o;
 }
 
-BSplineTrajectoryOptions EndToEndOptions::BSpline() const {
-  BSplineTrajectoryOptions o;
-  o.knot_spacing_frames = knot_spacing_frames;
-  o.max_iterations = max_iterations;
-  o.function_tolerance = function_tolerance;
-  o.parameter_tolerance = parameter_tolerance;
-  o.gradient_tolerance = gradient_tolerance;
-  o.compress_residuals = compress_residuals;
-  o.init_smoothing = init_smoothing;
-  o.linear_solver = linear_solver;
-  o.sparse_library = sparse_library;
-  o.min_scale = min_scale;
-  o.max_scale = max_scale;
-  o.num_threads = num_threads;
-  return o;
-}
-
 EndToEndMethod::EndToEndMethod(const EndToEndOptions& options) : options_(options) {
   options_.Check();
 }
@@ -898,7 +797,7 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   const Observations2D& observations = *input.observations;
   CheckFitInput(observations, *input.rig);
   TwoStageOptions two_stage;
-  two_stage.min_confidence = options_.min_confidence;
+  two_stage.views.min_confidence = options_.min_confidence;
   const ModelFit init = FitTwoStage(observations, *input.rig, *input.model, two_stage);
   // The initial fit's reprojection errors scale both the Huber threshold and the gate.
   const bool need_init_errors = options_.huber_median_factor > 0 || options_.gate_median_factor > 0;
@@ -926,9 +825,9 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   }
   ModelFit fit;
   if (options_.trajectory == "bspline") {
-    fit = FitBSplineTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.BSpline());
+    fit = FitBSplineTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.bspline);
   } else {
-    fit = FitMlpTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.Mlp(), input.seed);
+    fit = FitMlpTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.mlp, input.seed);
   }
   // The strength of the fitted parameters at the fitted poses, with the
   // markers seen by at least two cameras per frame (the init's gauge).

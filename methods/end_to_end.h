@@ -172,35 +172,16 @@ struct EndToEndOptions {
   // every triangulation-based method: kept when confidence >= min_confidence
   // and > 0); also the two-stage initialisation's min_confidence.
   double min_confidence = 0;
-  // B-spline fit (BSplineTrajectoryOptions).
-  double knot_spacing_frames = BSplineTrajectoryOptions().knot_spacing_frames;
-  int max_iterations = BSplineTrajectoryOptions().max_iterations;
-  double function_tolerance = BSplineTrajectoryOptions().function_tolerance;
-  double parameter_tolerance = BSplineTrajectoryOptions().parameter_tolerance;
-  double gradient_tolerance = BSplineTrajectoryOptions().gradient_tolerance;
-  bool compress_residuals = BSplineTrajectoryOptions().compress_residuals;
-  double init_smoothing = BSplineTrajectoryOptions().init_smoothing;
-  std::string linear_solver = BSplineTrajectoryOptions().linear_solver;
-  std::string sparse_library = BSplineTrajectoryOptions().sparse_library;
-  double min_scale = BSplineTrajectoryOptions().min_scale;
-  double max_scale = BSplineTrajectoryOptions().max_scale;
-  int num_threads = BSplineTrajectoryOptions().num_threads;
-  // MLP fit (MlpTrajectoryOptions, methods/mlp_trajectory.h). mlp_preset
-  // names the preset the mlp_ fields start from: "default" =
-  // MlpTrajectoryOptions(), "paper" = PaperPreset(). FromConfig applies it
-  // (ApplyMlpPreset) before the keys given explicitly, so explicit keys win;
-  // the mlp_ fields are then exactly what runs (Mlp() copies them).
+  // The B-spline fit: its keys are BSplineTrajectoryOptions' own names
+  // (knot_spacing_frames, max_iterations, ...), declared there once.
+  BSplineTrajectoryOptions bspline;
+  // The MLP fit (methods/mlp_trajectory.h): keys mlp_ + its field names
+  // (mlp_iterations, ...). mlp_preset names the preset they start from:
+  // "default" = MlpTrajectoryOptions(), "paper" = PaperPreset(). Reading a
+  // config applies it (ApplyMlpPreset, the field list's preset hook) before
+  // the keys given explicitly, so explicit keys win.
   std::string mlp_preset = "default";
-  std::vector<int> mlp_hidden_widths = MlpTrajectoryOptions().hidden_widths;
-  int mlp_encoding_frequencies = MlpTrajectoryOptions().encoding_frequencies;
-  int mlp_iterations = MlpTrajectoryOptions().iterations;
-  double mlp_learning_rate_initial = MlpTrajectoryOptions().learning_rate_initial;
-  double mlp_learning_rate_final = MlpTrajectoryOptions().learning_rate_final;
-  double mlp_beta1 = MlpTrajectoryOptions().beta1;
-  double mlp_beta2 = MlpTrajectoryOptions().beta2;
-  double mlp_epsilon = MlpTrajectoryOptions().epsilon;
-  double mlp_weight_decay = MlpTrajectoryOptions().weight_decay;
-  int mlp_pretrain_iterations = MlpTrajectoryOptions().pretrain_iterations;
+  MlpTrajectoryOptions mlp;
 
   // The objective's options as given (huber_px as the threshold).
   ReprojectionObjectiveOptions Objective() const;
@@ -212,17 +193,11 @@ struct EndToEndOptions {
   // The same from the initial fit's reprojection errors (ReprojectionErrorsPx
   // with Objective()), when the caller has them already.
   ReprojectionObjectiveOptions ObjectiveForInitErrors(const std::vector<double>& init_errors_px) const;
-  BSplineTrajectoryOptions BSpline() const;
-  // The mlp_ fields as MlpTrajectoryOptions.
-  MlpTrajectoryOptions Mlp() const;
-  // Sets every mlp_ field from the preset named by mlp_preset; throws
-  // hb::Error for an unknown preset.
+  // Sets `mlp` from the preset named by mlp_preset; throws hb::Error for an
+  // unknown preset.
   void ApplyMlpPreset();
-  // Options from a method's config node: mlp_preset first (ApplyMlpPreset),
-  // then every explicit key on top, then Check(). Throws hb::Error naming
-  // the key.
-  static EndToEndOptions FromConfig(const ConfigNode& node);
-  // The field rules plus min_scale < max_scale; throws hb::Error naming the field.
+  // The field rules plus bspline's min_scale < max_scale; throws hb::Error
+  // naming the field.
   void Check() const;
   static const OptionFields<EndToEndOptions>& Fields();
 };

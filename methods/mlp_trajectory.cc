@@ -47,26 +47,21 @@ const OptionFields<MlpTrajectoryOptions>& MlpTrajectoryOptions::Fields() {
   using O = MlpTrajectoryOptions;
   static const auto* f =
       &(*new OptionFields<O>("MlpTrajectoryOptions"))
-           .Add("hidden_widths", &O::hidden_widths, "", "widths of the hidden ReLU layers",
-                Rule::AtLeast(1))
+           .Add("hidden_widths", &O::hidden_widths, "", "hidden layer widths", Rule::AtLeast(1))
            .Add("encoding_frequencies", &O::encoding_frequencies, "",
-                "sinusoid frequencies L of the positional encoding (2 L network inputs)",
-                Rule::Range(1, 64))
-           .Add("iterations", &O::iterations, "", "AdamW iterations on the reprojection objective",
-                Rule::NonNegative())
+                "sinusoid frequencies of the positional encoding", Rule::Range(1, 64))
+           .Add("iterations", &O::iterations, "", "AdamW iterations", Rule::AtLeast(1))
            .Add("learning_rate_initial", &O::learning_rate_initial, "",
-                "learning rate of the first iteration", Rule::Positive())
+                "learning rate at the first iteration", Rule::Positive())
            .Add("learning_rate_final", &O::learning_rate_final, "",
-                "learning rate of the last iteration (exponential decay in between)",
-                Rule::Positive())
+                "learning rate at the last iteration (exponential decay)", Rule::Positive())
            .Add("beta1", &O::beta1, "", "AdamW first-moment decay", Rule::Range(0, 1, false, true))
            .Add("beta2", &O::beta2, "", "AdamW second-moment decay", Rule::Range(0, 1, false, true))
            .Add("epsilon", &O::epsilon, "", "AdamW denominator epsilon", Rule::Positive())
            .Add("weight_decay", &O::weight_decay, "",
-                "decoupled weight decay of the network parameters", Rule::NonNegative())
+                "AdamW decoupled weight decay (network weights only)", Rule::NonNegative())
            .Add("pretrain_iterations", &O::pretrain_iterations, "",
-                "supervised iterations fitting the network to the initial trajectory",
-                Rule::NonNegative());
+                "supervised iterations on the initial trajectory first", Rule::NonNegative());
   return *f;
 }
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/median.h"
 
@@ -144,7 +145,7 @@ void Classify(const KinematicModel& model, const std::vector<std::vector<double>
     (*vif_out)[kept[i]] = Median(v);
     (*std_out)[kept[i]] = Median(s);
     const bool angle = model.coordinates()[kept[i]].unit == CoordinateUnit::kRadian;
-    if (angle && (*std_out)[kept[i]] * 180 / M_PI > weak_std_deg)
+    if (angle && RadToDeg((*std_out)[kept[i]]) > weak_std_deg)
       (*d)[kept[i]] = Determinacy::kWeak;
   }
 }

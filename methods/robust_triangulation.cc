@@ -1,11 +1,11 @@
 #include "methods/robust_triangulation.h"
 
+#include "core/angles.h"
 #include "methods/triangulation.h"
 
 namespace hb {
 
 namespace {
-constexpr double kRadiansPerDegree = 0.017453292519943295;
 }
 
 const OptionFields<RobustTriangulationOptions>& RobustTriangulationOptions::Fields() {
@@ -18,12 +18,7 @@ const OptionFields<RobustTriangulationOptions>& RobustTriangulationOptions::Fiel
            .Add("sigma_spread_factor", &O::sigma_spread_factor, "",
                 "sigma = max(sigma_m, factor x median pair distance to the median); 0 = fixed",
                 Rule::NonNegative())
-           .Add("min_confidence", &O::min_confidence, "",
-                "detections below this confidence take part in no pair", Rule::UnitInterval())
-           .Add("min_cameras", &O::min_cameras, "",
-                "fewer cameras seeing a point -> too_few_views", Rule::AtLeast(2))
-           .Add("min_ray_angle_deg", &O::min_ray_angle_deg, "deg",
-                "lines of sight closer to parallel -> degenerate", Rule::Range(0, 90, true))
+           .AddGroup("", &O::views, ViewSelectionOptions::Fields())
            .Add("num_threads", &O::num_threads, "",
                 "threads over frames, 0 = hardware concurrency (results do not depend on it)",
                 Rule::NonNegative());
@@ -41,10 +36,10 @@ Reconstruction RobustTriangulationMethod::Reconstruct(const MethodInput& input) 
   RobustParams params;
   params.sigma_m = options_.sigma_m;
   params.spread_factor = options_.sigma_spread_factor;
-  params.thresholds.min_views = options_.min_cameras;
-  params.thresholds.min_ray_angle_rad = options_.min_ray_angle_deg * kRadiansPerDegree;
+  params.thresholds.min_views = options_.views.min_cameras;
+  params.thresholds.min_ray_angle_rad = DegToRad(options_.views.min_ray_angle_deg);
   return TriangulateAllPoints(
-      input, "robust_triangulation", options_.min_confidence, options_.num_threads,
+      input, "robust_triangulation", options_.views.min_confidence, options_.num_threads,
       [&](const std::vector<TriangulationView>& views) {
         const RobustTriangulationResult r = RobustTriangulatePoint(conditioned, views, params);
         PointEstimate e;

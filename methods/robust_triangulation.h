@@ -10,6 +10,7 @@
 
 #include "core/options.h"
 #include "core/plugins.h"
+#include "methods/view_selection.h"
 
 namespace hb {
 
@@ -24,14 +25,11 @@ struct RobustTriangulationOptions {
   // 0 = a fixed sigma_m, as in the paper. Default from the sweep in
   // docs/methods/triangulation.md.
   double sigma_spread_factor = 2;
-  // Detections with a confidence below this take part in no pair and get no
-  // weight (missing ones, with confidence 0, never do).
-  double min_confidence = 0;
-  // Fewer cameras than this seeing a point -> status too_few_views.
-  int min_cameras = 2;
-  // Lines of sight closer to parallel than this make a pair (and the final
-  // DLT) degenerate. Degrees.
-  double min_ray_angle_deg = 1;
+  // Which detections take part (below min_confidence: in no pair and with
+  // no weight; missing ones never do) and when a point counts as seen (keys
+  // min_confidence, min_cameras, min_ray_angle_deg: lines of sight closer to
+  // parallel make a pair, and the final DLT, degenerate).
+  ViewSelectionOptions views;
   // Worker threads over frames; 0 = hardware concurrency. Results are
   // bit-identical for any value (frames are independent).
   int num_threads = 0;

@@ -21,15 +21,7 @@ const OptionFields<TwoStageOptions>& TwoStageOptions::Fields() {
       &(*new OptionFields<O>("TwoStageOptions"))
            .Add("sigma_m", &O::sigma_m, "m",
                 "triangulation: spread of the pairwise weights exp(-d^2/sigma^2)", Rule::Positive())
-           .Add("min_confidence", &O::min_confidence, "",
-                "triangulation: 2D detections below this confidence take part in no pair",
-                Rule::UnitInterval())
-           .Add("min_cameras", &O::min_cameras, "",
-                "triangulation: fewer cameras seeing a point -> the point is a gap",
-                Rule::AtLeast(2))
-           .Add("min_ray_angle_deg", &O::min_ray_angle_deg, "deg",
-                "triangulation: lines of sight closer to parallel -> degenerate",
-                Rule::Range(0, 90, true))
+           .AddGroup("", &O::views, ViewSelectionOptions::Fields(), "triangulation: ")
            .Add("median_window", &O::median_window, "frames",
                 "running-median window over valid points (odd; 1 = no filter)", Rule::AtLeast(1))
            .Add("min_point_confidence", &O::min_point_confidence, "",
@@ -166,9 +158,7 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   // 1. Robust triangulation of every keypoint-frame (with its 3D confidence).
   RobustTriangulationOptions tri_options;
   tri_options.sigma_m = options.sigma_m;
-  tri_options.min_confidence = options.min_confidence;
-  tri_options.min_cameras = options.min_cameras;
-  tri_options.min_ray_angle_deg = options.min_ray_angle_deg;
+  tri_options.views = options.views;
   tri_options.num_threads = options.num_threads;
   const Reconstruction tri = RobustTriangulationMethod(tri_options).Reconstruct(input);
 

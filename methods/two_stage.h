@@ -30,6 +30,7 @@
 #include "core/options.h"
 #include "core/plugins.h"
 #include "methods/model_fit.h"
+#include "methods/view_selection.h"
 
 namespace hb {
 
@@ -37,12 +38,10 @@ struct TwoStageOptions {
   // --- stage 1: robust triangulation (as RobustTriangulationOptions) ---
   // Spread of the pairwise weights exp(-d^2 / sigma^2), metres.
   double sigma_m = 0.02;
-  // 2D detections below this confidence take part in no pair.
-  double min_confidence = 0;
-  // Fewer cameras than this seeing a point -> the point is a gap.
-  int min_cameras = 2;
-  // Lines of sight closer to parallel than this make a pair degenerate, degrees.
-  double min_ray_angle_deg = 1;
+  // Which 2D detections take part and when a point counts as seen (keys
+  // min_confidence, min_cameras, min_ray_angle_deg); a point seen too
+  // rarely is a gap.
+  ViewSelectionOptions views;
 
   // --- stage 2: filtering and gaps ---
   // Running-median window over valid points, frames; odd; 1 = no filter (the

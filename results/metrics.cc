@@ -9,6 +9,7 @@
 #include <numeric>
 #include <set>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/median.h"
 
@@ -18,7 +19,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 
 
 double Mean(const std::vector<double>& v) {
@@ -798,9 +798,8 @@ JointAngleResult JointAngleRmse(const Reconstruction& reconstruction,
       }
     }
   }
-  constexpr double kDegPerRad = 180 / kPi;
   auto rmse_deg = [&](double sq, const PointCounts& c) {
-    return c.used > 0 ? kDegPerRad * std::sqrt(sq / static_cast<double>(c.used)) : kNaN;
+    return c.used > 0 ? RadToDeg(std::sqrt(sq / static_cast<double>(c.used))) : kNaN;
   };
   result.status = StatusOf(result.counts);
   result.rmse_deg = rmse_deg(total_sq, result.counts);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <Eigen/Geometry>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/kinematics.h"
 #include "core/random.h"
@@ -13,7 +14,6 @@
 namespace hb {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 std::string JointName(const mjModel* m, int j) {
   const char* n = mj_id2name(m, mjOBJ_JOINT, j);
@@ -74,9 +74,9 @@ SubjectAnatomy SampleAnatomy(const mjModel* m, const AnatomyOptions& options, ui
       Rng rng(DeriveSeed(subject_seed, "tilt:" + h.joint));
       const double z = std::clamp(rng.Normal(), -3.0, 3.0);
       const double phi = rng.Uniform(0, 2 * M_PI);
-      const double tau = options.axis_tilt_sd_deg * kDeg * z;
+      const double tau = DegToRad(options.axis_tilt_sd_deg) * z;
       h.axis = (std::cos(tau) * axis + std::sin(tau) * Perpendicular(axis, phi)).normalized();
-      h.tilt_deg = std::abs(tau) / kDeg;
+      h.tilt_deg = RadToDeg(std::abs(tau));
     }
     {
       Rng rng(DeriveSeed(subject_seed, "anchor:" + h.joint));

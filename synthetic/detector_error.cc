@@ -268,28 +268,7 @@ SyntheticErrorOptions SyntheticErrorPreset(const std::string& name, const std::s
 }
 
 SyntheticErrorOptions SyntheticErrorOptionsFromConfig(const ConfigNode& node) {
-  // The preset in its world first, then every explicit key on top of it.
-  std::string preset = SyntheticErrorOptions().preset;
-  std::string world = SyntheticErrorOptions().world;
-  if (node.IsMap()) {
-    if (const ConfigNode* p = node.Find("preset")) {
-      preset = ParseString(*p, "preset");
-      try {
-        SyntheticErrorPreset(preset);
-      } catch (const Error& e) {
-        HB_THROW(p->Where(), ": key 'preset': ", e.what());
-      }
-    }
-    if (const ConfigNode* w = node.Find("world")) {
-      world = ParseString(*w, "world");
-      try {
-        SyntheticErrorPreset(preset, world);
-      } catch (const Error& e) {
-        HB_THROW(w->Where(), ": key 'world': ", e.what());
-      }
-    }
-  }
-  SyntheticErrorOptions options = SyntheticErrorPreset(preset, world);
+  SyntheticErrorOptions options;
   SyntheticErrorOptions::Fields().Apply(node, &options, PluginMetaKeys());
   options.Check();
   return options;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/angles.h"
 #include "core/error.h"
 
 namespace hb {
@@ -37,7 +38,7 @@ LensRays::LensRays(const Camera& camera, double step_px, double x_lo, double x_h
   // Within 70 deg of the axis, interpolate points on the z = 1 plane: exact
   // for a pinhole (pixels are affine in them) and smoother for mild lenses;
   // wider lenses interpolate unit vectors, which stay bounded.
-  if (min_z > std::cos(70 * M_PI / 180))
+  if (min_z > std::cos(DegToRad(70)))
     for (Eigen::Vector3d& r : nodes_)
       if (r.allFinite()) r /= r.z();
 }

@@ -5,13 +5,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/random.h"
 
 namespace hb {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 const char* const kRootSuffixes[6] = {"_tx", "_ty", "_tz", "_rx", "_ry", "_rz"};
 
@@ -47,16 +47,16 @@ void AddShape(const HandShape& h, std::map<std::string, double>* pose) {
       {"index", &h.index}, {"middle", &h.middle}, {"ring", &h.ring}, {"little", &h.little}};
   for (const auto& [name, f] : fingers) {
     const std::string n = name;
-    p[n + "_mcp_flexion"] = f->mcp * kDeg;
-    p[n + "_pip_flexion"] = f->pip * kDeg;
-    p[n + "_dip_flexion"] = f->dip * kDeg;
-    p[n + "_mcp_abduction"] = f->abduction * kDeg;
+    p[n + "_mcp_flexion"] = DegToRad(f->mcp);
+    p[n + "_pip_flexion"] = DegToRad(f->pip);
+    p[n + "_dip_flexion"] = DegToRad(f->dip);
+    p[n + "_mcp_abduction"] = DegToRad(f->abduction);
   }
-  p["thumb_cmc_flexion"] = h.thumb.cmc_flexion * kDeg;
-  p["thumb_cmc_abduction"] = h.thumb.cmc_abduction * kDeg;
-  p["thumb_mcp_flexion"] = h.thumb.mcp_flexion * kDeg;
-  p["thumb_mcp_abduction"] = h.thumb.mcp_abduction * kDeg;
-  p["thumb_ip_flexion"] = h.thumb.ip_flexion * kDeg;
+  p["thumb_cmc_flexion"] = DegToRad(h.thumb.cmc_flexion);
+  p["thumb_cmc_abduction"] = DegToRad(h.thumb.cmc_abduction);
+  p["thumb_mcp_flexion"] = DegToRad(h.thumb.mcp_flexion);
+  p["thumb_mcp_abduction"] = DegToRad(h.thumb.mcp_abduction);
+  p["thumb_ip_flexion"] = DegToRad(h.thumb.ip_flexion);
 }
 
 // Finger presets (MCP, PIP, DIP flexion, MCP abduction), degrees.
@@ -102,10 +102,10 @@ HandShape Shape(const std::string& letter) {
 // so that the 90-deg-flexed forearm points straight ahead, horizontally.
 std::map<std::string, double> Arm(double plane, double elevation, double rotation, double elbow,
                                   double pronation, double deviation, double flexion) {
-  return {{"shoulder_elevation_plane", plane * kDeg}, {"shoulder_elevation", elevation * kDeg},
-          {"shoulder_rotation", rotation * kDeg},     {"elbow_flexion", elbow * kDeg},
-          {"pronation", pronation * kDeg},            {"wrist_deviation", deviation * kDeg},
-          {"wrist_flexion", flexion * kDeg}};
+  return {{"shoulder_elevation_plane", DegToRad(plane)}, {"shoulder_elevation", DegToRad(elevation)},
+          {"shoulder_rotation", DegToRad(rotation)},     {"elbow_flexion", DegToRad(elbow)},
+          {"pronation", DegToRad(pronation)},            {"wrist_deviation", DegToRad(deviation)},
+          {"wrist_flexion", DegToRad(flexion)}};
 }
 
 // Forearm positions of the letter tasks (pronation coordinate, degrees):
@@ -138,7 +138,7 @@ bool IsRootCoordinate(const std::string& name, const std::string& root, int* com
   return false;
 }
 
-std::string Deg(double rad) { return FormatDouble(std::round(rad / kDeg * 1e4) / 1e4); }
+std::string Deg(double rad) { return FormatDouble(std::round(rad / kRadiansPerDegree * 1e4) / 1e4); }
 
 }  // namespace
 
@@ -342,8 +342,8 @@ std::vector<KeyPose> TaskKeyPoses(const std::string& task, double duration_s) {
   // Letters: rest (supinated) -> shape -> hold -> mid-prone -> hold -> pronated -> hold.
   const auto rest = RestPose();
   const auto shaped = PoseWith(task, Arm(0, 12, 0, 90, kSupinated, 0, 0));
-  const auto mid = Merge(shaped, {{"pronation", kMidProne * kDeg}});
-  const auto pronated = Merge(shaped, {{"pronation", kPronated * kDeg}});
+  const auto mid = Merge(shaped, {{"pronation", DegToRad(kMidProne)}});
+  const auto pronated = Merge(shaped, {{"pronation", DegToRad(kPronated)}});
   add(0.00, rest);
   add(0.05, rest);
   add(0.20, shaped);
@@ -485,7 +485,7 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
   // name, so adding a coordinate does not change the others' numbers.
   const uint64_t pose_seed = DeriveSeed(options.seed, "motion_pose");
   std::vector<std::vector<double>> keyv = raw;
-  const double pose_sd = options.pose_variability_deg * kDeg;
+  const double pose_sd = DegToRad(options.pose_variability_deg);
   for (int q = 0; q < Q; ++q) {
     if (kind[q] != Kind::kJoint || !limits.ranges.at(names[q]).angular) continue;
     Rng rng(DeriveSeed(pose_seed, names[q]));
@@ -529,7 +529,7 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     if (kind[q] != Kind::kJoint || !limits.ranges.at(names[q]).angular) continue;
     Rng rng(DeriveSeed(tremor_seed, names[q]));
     Tremor& tr = tremor[q];
-    tr.amplitude = options.tremor_amplitude_deg * kDeg * rng.Uniform(0.5, 1.0);
+    tr.amplitude = DegToRad(options.tremor_amplitude_deg) * rng.Uniform(0.5, 1.0);
     double wsum = 0;
     for (int i = 0; i < 3; ++i) {
       tr.freq[i] = rng.Uniform(8, 12);
@@ -546,7 +546,7 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     if (kind[q] != Kind::kJoint) continue;
     const JointRange& r = limits.ranges.at(names[q]);
     if (!r.limited) continue;
-    const double margin = r.angular ? options.limit_margin_deg * kDeg : 0;
+    const double margin = r.angular ? DegToRad(options.limit_margin_deg) : 0;
     lo[q] = r.lower + margin;
     hi[q] = r.upper - margin;
     if (lo[q] > hi[q]) lo[q] = hi[q] = 0.5 * (r.lower + r.upper);

@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/kinematics.h"
 #include "synthetic/lens_rays.h"
@@ -207,7 +208,7 @@ LensRemap MakeLensRemap(const Camera& camera, const RenderOptions& options) {
       rays[static_cast<size_t>(v) * w + u] = lens_rays.Ray((u + 0.5) * s - 0.5, (v + 0.5) * s - 0.5);
 
   // Normalised pinhole coordinates (x/z, y/z) and their extent.
-  const double max_tan = std::tan(options.max_half_fov_deg * M_PI / 180);
+  const double max_tan = std::tan(DegToRad(options.max_half_fov_deg));
   std::vector<float> xn(n), yn(n);
   std::vector<char> valid(n, 0);
   double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
@@ -218,7 +219,7 @@ LensRemap MakeLensRemap(const Camera& camera, const RenderOptions& options) {
     const double x = r.x() / r.z(), y = r.y() / r.z();
     const double off_axis = std::hypot(x, y);
     if (off_axis > max_tan) {
-      worst_deg = std::max(worst_deg, std::atan(off_axis) * 180 / M_PI);
+      worst_deg = std::max(worst_deg, RadToDeg(std::atan(off_axis)));
       continue;
     }
     valid[i] = 1;

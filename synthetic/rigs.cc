@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/random.h"
 
@@ -12,8 +13,6 @@ namespace hb {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180;
 // Sony IMX265 (FLIR BlackFly S BFS-PGE-31S4C): 2048x1536, 3.45 um pixels.
 constexpr double kPixelPitchMm = 0.00345;
 constexpr int kFlirWidth = 2048;
@@ -101,14 +100,14 @@ SyntheticRig MakeFlir8(const RigPresetOptions& o, const Eigen::Vector3d& target)
     const Eigen::Vector3d d_aim(rng.Uniform(-0.02, 0.02) * amount,
                                 rng.Uniform(-0.02, 0.02) * amount,
                                 rng.Uniform(-0.02, 0.02) * amount);
-    const double roll = rng.Uniform(-1.5, 1.5) * kDegToRad * amount;
+    const double roll = DegToRad(rng.Uniform(-1.5, 1.5)) * amount;
     const double d_cx = rng.Uniform(-12, 12) * amount, d_cy = rng.Uniform(-12, 12) * amount;
     const double focal_scale = 1 + rng.Uniform(-0.01, 0.01) * amount;
     double distortion[8];
     const double* base = c.focal_mm == 6.0 ? kLens6mm : kLensVar;
     for (int k = 0; k < 8; ++k) distortion[k] = base[k] * (1 + rng.Uniform(-0.1, 0.1) * amount);
 
-    const double az = (c.azimuth_deg + d_az) * kDegToRad;
+    const double az = DegToRad(c.azimuth_deg + d_az);
     const double dist = c.distance_m + d_dist;
     // Heights are given for the default target (z = 0.75 m); the whole rig
     // moves with the target.
@@ -137,10 +136,10 @@ SyntheticRig MakeRing(const RigPresetOptions& o, const Eigen::Vector3d& target) 
     const double d_az = rng.Uniform(-2, 2) * amount;
     const double d_r = rng.Uniform(-0.02, 0.02) * o.radius_m * amount;
     const double d_h = rng.Uniform(-0.02, 0.02) * amount;
-    const double roll = rng.Uniform(-1, 1) * kDegToRad * amount;
+    const double roll = DegToRad(rng.Uniform(-1, 1)) * amount;
     const double d_cx = rng.Uniform(-0.005, 0.005) * o.width * amount;
     const double d_cy = rng.Uniform(-0.005, 0.005) * o.height * amount;
-    const double az = 2 * kPi * i / o.num_cameras + d_az * kDegToRad;
+    const double az = 2 * kPi * i / o.num_cameras + DegToRad(d_az);
     const double r = o.radius_m + d_r;
     const Eigen::Vector3d center(target.x() + r * std::cos(az), target.y() + r * std::sin(az),
                                  o.height_m + d_h);

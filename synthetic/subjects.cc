@@ -4,13 +4,13 @@
 #include <cmath>
 #include <set>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/random.h"
 
 namespace hb {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
 
 void CheckNames(const std::vector<std::string>& names, const char* what) {
   std::set<std::string> seen;
@@ -123,7 +123,7 @@ Subject SampleSubject(const SubjectOptions& options, int index,
     s.thorax.position_m = Eigen::Vector3d(rng.Normal(0, sd), rng.Normal(0, sd),
                                           options.seat_height_m + 0.36 * s.stature_m +
                                               rng.Normal(0, sd));
-    const double r = options.thorax_rotation_sd_deg * kDeg;
+    const double r = DegToRad(options.thorax_rotation_sd_deg);
     const double yaw = rng.Normal(0, r), pitch = rng.Normal(0, r), roll = rng.Normal(0, r);
     s.thorax.world_from_thorax = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
                                  Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *

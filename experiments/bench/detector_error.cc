@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "core/angles.h"
 #include "core/keypoint_set.h"
 #include "synthetic/detector_error.h"
 #include "synthetic/rigs.h"
@@ -16,7 +17,6 @@
 namespace hb {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // A hand-like trajectory near the flir8 target (as in
 // tests/synthetic/detector_error_test.cc): wrist wander, pronation, flexion.

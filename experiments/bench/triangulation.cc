@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "core/angles.h"
 #include "core/keypoint_set.h"
 #include "methods/dlt.h"
 #include "methods/robust_triangulation.h"
@@ -32,7 +33,6 @@
 namespace hb {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct Scene {
   Rig rig;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "tests/testing.h"
 
@@ -24,7 +25,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Message of the hb::Error that `f` throws ("" when it does not throw).
 using hb::testing::ErrorOf;

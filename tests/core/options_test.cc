@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/registry.h"
+#include "tests/testing.h"
 
 namespace hb {
 namespace {
@@ -144,6 +145,82 @@ TEST(OptionFields, DescribeGivesDefaultsUnitsAndRules) {
   EXPECT_EQ(info[0].rule, "sigma_m > 0");
   EXPECT_EQ(info[3].rule, "mode in {fast, exact}");
   EXPECT_EQ(info[5].type, "list of double");
+}
+
+// A struct holding DemoOptions twice (plain names and "fine_" names) and a
+// preset that sets both groups.
+struct NestedOptions {
+  std::string preset = "coarse";
+  double weight = 1;
+  DemoOptions coarse;
+  DemoOptions fine;
+  void Check() const { Fields().Check(*this); }
+  static const OptionFields<NestedOptions>& Fields() {
+    static const auto* f =
+        &(*new OptionFields<NestedOptions>("NestedOptions"))
+             .Add("preset", &NestedOptions::preset, "", "starting values",
+                  Rule::OneOf({"coarse", "exact"}))
+             .Add("weight", &NestedOptions::weight, "", "weight", Rule::Positive())
+             .AddGroup("", &NestedOptions::coarse, DemoOptions::Fields(), "coarse: ")
+             .AddGroup("fine_", &NestedOptions::fine, DemoOptions::Fields(), "fine: ")
+             .Preset({"preset"}, [](NestedOptions* o) {
+               if (o->preset != "coarse" && o->preset != "exact")
+                 HB_THROW("unknown preset '", o->preset, "'");
+               o->coarse.mode = o->fine.mode = o->preset == "exact" ? "exact" : "fast";
+               o->fine.min_cameras = o->preset == "exact" ? 4 : 2;
+             });
+    return *f;
+  }
+};
+
+TEST(OptionFields, GroupsReachTheSubStructUnderTheirPrefix) {
+  NestedOptions o;
+  NestedOptions::Fields().Apply(Map({{"sigma_m", "0.5"}, {"fine_sigma_m", "0.25"}}), &o);
+  EXPECT_EQ(o.coarse.sigma_m, 0.5);
+  EXPECT_EQ(o.fine.sigma_m, 0.25);
+  // Names, docs, units, defaults and rules come from the sub-struct.
+  const std::vector<FieldInfo> info = NestedOptions::Fields().Describe();
+  ASSERT_EQ(info.size(), 2 + 2 * DemoOptions::Fields().Describe().size());
+  EXPECT_EQ(info[2].name, "sigma_m");
+  EXPECT_EQ(info[2].doc, "coarse: spread");
+  EXPECT_EQ(info[2].unit, "m");
+  EXPECT_EQ(info[8].name, "fine_sigma_m");
+  EXPECT_EQ(info[8].default_value, "0.02");
+  EXPECT_EQ(info[9].rule, "fine_min_cameras >= 2");
+  // The dump reads back to the same options.
+  NestedOptions back;
+  NestedOptions::Fields().Apply(NestedOptions::Fields().Dump(o), &back);
+  EXPECT_EQ(back.coarse.sigma_m, 0.5);
+  EXPECT_EQ(back.fine.sigma_m, 0.25);
+  // A violated rule names the key as the holding struct spells it.
+  o.fine.min_cameras = 1;
+  EXPECT_THAT(hb::testing::ErrorOf([&] { o.Check(); }),
+              HasSubstr("NestedOptions::fine_min_cameras = 1. Violated constraint: "
+                        "fine_min_cameras >= 2"));
+  // An unknown key lists the prefixed keys.
+  EXPECT_THAT(hb::testing::ErrorOf([&] {
+                NestedOptions::Fields().Apply(Map({{"fine_sigma", "1"}}), &o);
+              }),
+              HasSubstr("Did you mean 'fine_sigma_m'?"));
+}
+
+TEST(OptionFields, PresetComesFirstAndExplicitKeysWin) {
+  NestedOptions o;
+  // Given after the key it would override, the preset still applies first.
+  NestedOptions::Fields().Apply(Map({{"fine_mode", "fast"}, {"preset", "exact"}}), &o);
+  EXPECT_EQ(o.coarse.mode, "exact");
+  EXPECT_EQ(o.fine.mode, "fast");
+  EXPECT_EQ(o.fine.min_cameras, 4);
+  // An explicit key equal to the default still wins over the preset.
+  NestedOptions p;
+  NestedOptions::Fields().Apply(Map({{"preset", "exact"}, {"fine_min_cameras", "2"}}), &p);
+  EXPECT_EQ(p.fine.min_cameras, 2);
+  // An unknown preset is reported at its key.
+  NestedOptions q;
+  EXPECT_THAT(hb::testing::ErrorOf([&] {
+                NestedOptions::Fields().Apply(Map({{"weight", "2"}, {"preset", "huge"}}, 7), &q);
+              }),
+              HasSubstr("exp.yaml:8:3: key 'preset': unknown preset 'huge'"));
 }
 
 struct Thing {

@@ -98,10 +98,10 @@ TEST(Dlt, MinConfidenceAndMinCamerasDropViews) {
   // Keypoint 0 is seen confidently by two cameras only.
   for (int c = 2; c < 8; ++c) s.observations.at(0, c, 0).confidence = 0.2;
   DltOptions options;
-  options.min_confidence = 0.5;
+  options.views.min_confidence = 0.5;
   Reconstruction r = RunDlt(s, options);
   EXPECT_EQ(r.status(0, 0), PointStatus::kValid);
-  options.min_cameras = 3;
+  options.views.min_cameras = 3;
   r = RunDlt(s, options);
   EXPECT_EQ(r.status(0, 0), PointStatus::kTooFewViews);
   EXPECT_EQ(r.status(0, 1), PointStatus::kValid);
@@ -142,7 +142,7 @@ TEST(Dlt, ParallelRaysAreDegenerate) {
   EXPECT_EQ(r.status(0, 1), PointStatus::kValid);
   ExpectNaNIffNotValid(r);
   DltOptions loose;
-  loose.min_ray_angle_deg = 0.3;
+  loose.views.min_ray_angle_deg = 0.3;
   r = RunDlt(s, loose);
   EXPECT_EQ(r.status(0, 0), PointStatus::kValid);
 }
@@ -208,7 +208,7 @@ TEST(DltOptions, RegistryBuildsAndChecksThem) {
   const std::unique_ptr<Method> m = registry.Create("dlt", node);
   const auto* dlt = dynamic_cast<const DltMethod*>(m.get());
   ASSERT_NE(dlt, nullptr);
-  EXPECT_EQ(dlt->options().min_cameras, 3);
+  EXPECT_EQ(dlt->options().views.min_cameras, 3);
   EXPECT_EQ(dlt->options().num_threads, 2);
 
   node.Set("min_cameras", ConfigNode::Scalar("1"));
@@ -219,13 +219,13 @@ TEST(DltOptions, RegistryBuildsAndChecksThem) {
     EXPECT_STREQ(e.what(), "DltOptions::min_cameras = 1. Violated constraint: min_cameras >= 2");
   }
   DltOptions bad;
-  bad.min_confidence = 1.2;
+  bad.views.min_confidence = 1.2;
   EXPECT_THROW(bad.Check(), Error);
   bad = DltOptions();
   bad.num_threads = -1;
   EXPECT_THROW(bad.Check(), Error);
   bad = DltOptions();
-  bad.min_ray_angle_deg = 0;
+  bad.views.min_ray_angle_deg = 0;
   EXPECT_THROW(bad.Check(), Error);
 
   std::vector<std::string> names;

@@ -12,6 +12,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/marker_map.h"
+#include "core/registry.h"
 #include "methods/reprojection_objective.h"
 #include "tests/methods/arm_model.h"
 #include "tests/methods/ring_scene.h"
@@ -427,8 +428,8 @@ TEST(EndToEndMethod, MlpTrajectoryThroughThePlugin) {
   input.seed = 11;
   EndToEndOptions options;
   options.trajectory = "mlp";
-  options.mlp_hidden_widths = {64, 64};
-  options.mlp_iterations = 300;
+  options.mlp.hidden_widths = {64, 64};
+  options.mlp.iterations = 300;
   const EndToEndMethod method{options};
   const Reconstruction r = method.Reconstruct(input);
   ASSERT_EQ(r.keypoints_in_world.num_frames(), 30);
@@ -464,8 +465,8 @@ TEST(EndToEndMethod, HandOnlyKeypointsHoldTheArmAtNeutral) {
     SCOPED_TRACE(trajectory);
     EndToEndOptions options;
     options.trajectory = trajectory;
-    options.mlp_hidden_widths = {64, 64};
-    options.mlp_iterations = 300;
+    options.mlp.hidden_widths = {64, 64};
+    options.mlp.iterations = 300;
     const Reconstruction r = EndToEndMethod(options).Reconstruct(input);
     ASSERT_EQ(r.joint_determinacy.size(), static_cast<size_t>(model.num_coordinates()));
     int held = 0;
@@ -510,9 +511,16 @@ TEST(EndToEndOptions, ObjectiveForScalesTheHuberThresholdToTheInit) {
   EXPECT_EQ(options.ObjectiveFor(s.observations, s.rig, Model(), init).huber_px, options.huber_px);
 }
 
+// The plugin's options from a config node, as the registry reads them.
+EndToEndOptions FromConfig(const ConfigNode& node) {
+  EndToEndOptions o;
+  ReadPluginOptions(node, &o);
+  return o;
+}
+
 TEST(EndToEndOptions, FieldsAndRules) {
   EndToEndOptions options;
-  EXPECT_EQ(options.BSpline().knot_spacing_frames, BSplineTrajectoryOptions().knot_spacing_frames);
+  EXPECT_EQ(options.bspline.knot_spacing_frames, BSplineTrajectoryOptions().knot_spacing_frames);
   options.trajectory = "spline";
   EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("trajectory"));
   options = {};
@@ -527,16 +535,26 @@ TEST(EndToEndOptions, FieldsAndRules) {
   EXPECT_EQ(options.Objective().offset_weight, 10);
   // The MLP options: the preset, then explicit fields.
   options = {};
-  EXPECT_EQ(options.Mlp().iterations, MlpTrajectoryOptions().iterations);
+  EXPECT_EQ(options.mlp.iterations, MlpTrajectoryOptions().iterations);
   options.mlp_preset = "paper";
   options.ApplyMlpPreset();
-  EXPECT_EQ(options.Mlp().hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
-  EXPECT_EQ(options.Mlp().iterations, MlpTrajectoryOptions::PaperPreset().iterations);
-  options.mlp_iterations = 7;
-  EXPECT_EQ(options.Mlp().iterations, 7);
-  EXPECT_EQ(options.Mlp().hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
-  options.mlp_hidden_widths = {0};
-  EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("mlp_hidden_widths"));
+  EXPECT_EQ(options.mlp.hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
+  EXPECT_EQ(options.mlp.iterations, MlpTrajectoryOptions::PaperPreset().iterations);
+  options.mlp.iterations = 7;
+  EXPECT_EQ(options.mlp.iterations, 7);
+  EXPECT_EQ(options.mlp.hidden_widths, MlpTrajectoryOptions::PaperPreset().hidden_widths);
+  options.mlp.hidden_widths = {0};
+  EXPECT_THAT(ErrorOf([&] { options.Check(); }),
+              HasSubstr("EndToEndOptions::mlp_hidden_widths = 0. Violated constraint"));
+  // The B-spline rule across two fields, and a field rule, named as the
+  // YAML key.
+  options = {};
+  options.bspline.min_scale = 3;
+  EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("min_scale < max_scale"));
+  options = {};
+  options.bspline.max_iterations = 0;
+  EXPECT_THAT(ErrorOf([&] { options.Check(); }),
+              HasSubstr("EndToEndOptions::max_iterations = 0. Violated constraint"));
 }
 
 // The preset applies first and every explicit key wins, also one equal to
@@ -548,12 +566,16 @@ TEST(EndToEndOptions, FromConfigExplicitKeysBeatThePreset) {
   ConfigNode node = ConfigNode::Map();
   node.Set("mlp_preset", ConfigNode::Scalar("paper"));
   node.Set("mlp_iterations", ConfigNode::Scalar(std::to_string(defaults.iterations)));
-  const EndToEndOptions o = EndToEndOptions::FromConfig(node);
-  EXPECT_EQ(o.Mlp().iterations, defaults.iterations);
-  EXPECT_EQ(o.Mlp().hidden_widths, paper.hidden_widths);
-  EXPECT_EQ(o.mlp_iterations, defaults.iterations);
+  const EndToEndOptions o = FromConfig(node);
+  EXPECT_EQ(o.mlp.iterations, defaults.iterations);
+  EXPECT_EQ(o.mlp.hidden_widths, paper.hidden_widths);
+  EXPECT_EQ(o.mlp.learning_rate_initial, paper.learning_rate_initial);
+  // The effective options (what task ids hash) are what runs.
+  const ConfigNode dumped = EndToEndOptions::Fields().Dump(o);
+  ASSERT_NE(dumped.Find("mlp_iterations"), nullptr);
+  EXPECT_EQ(dumped.Find("mlp_iterations")->scalar(), std::to_string(defaults.iterations));
   node.Set("mlp_preset", ConfigNode::Scalar("huge"));
-  EXPECT_THAT(ErrorOf([&] { EndToEndOptions::FromConfig(node); }),
+  EXPECT_THAT(ErrorOf([&] { FromConfig(node); }),
               AllOf(HasSubstr("mlp_preset"), HasSubstr("huge"), HasSubstr("paper")));
 }
 
@@ -564,18 +586,38 @@ TEST(EndToEndOptions, EveryBSplineOptionIsReachable) {
   node.Set("gradient_tolerance", ConfigNode::Scalar("1e-7"));
   node.Set("compress_residuals", ConfigNode::Scalar("false"));
   node.Set("init_smoothing", ConfigNode::Scalar("0.001"));
-  const BSplineTrajectoryOptions b = EndToEndOptions::FromConfig(node).BSpline();
+  const BSplineTrajectoryOptions b = FromConfig(node).bspline;
   EXPECT_EQ(b.parameter_tolerance, 1e-5);
   EXPECT_EQ(b.gradient_tolerance, 1e-7);
   EXPECT_FALSE(b.compress_residuals);
   EXPECT_EQ(b.init_smoothing, 0.001);
-  // And every BSplineTrajectoryOptions field has an EndToEndOptions key.
+  // And every BSplineTrajectoryOptions field has an EndToEndOptions key
+  // (its own name), every MlpTrajectoryOptions field one with mlp_, each
+  // with the sub-struct's default.
+  const std::vector<FieldInfo> e2e = EndToEndOptions::Fields().Describe();
+  auto find = [&](const std::string& name) -> const FieldInfo* {
+    for (const FieldInfo& e : e2e)
+      if (e.name == name) return &e;
+    return nullptr;
+  };
   for (const FieldInfo& f : BSplineTrajectoryOptions::Fields().Describe()) {
-    bool found = false;
-    for (const FieldInfo& e : EndToEndOptions::Fields().Describe())
-      found = found || e.name == f.name;
-    EXPECT_TRUE(found) << f.name;
+    const FieldInfo* e = find(f.name);
+    ASSERT_NE(e, nullptr) << f.name;
+    EXPECT_EQ(e->default_value, f.default_value) << f.name;
+    EXPECT_EQ(e->doc, "bspline: " + f.doc) << f.name;
   }
+  for (const FieldInfo& f : MlpTrajectoryOptions::Fields().Describe()) {
+    const FieldInfo* e = find("mlp_" + f.name);
+    ASSERT_NE(e, nullptr) << f.name;
+    EXPECT_EQ(e->default_value, f.default_value) << f.name;
+    // The same rule, named by the YAML key: "iterations >= 1" -> "mlp_iterations >= 1".
+    std::string rule = f.rule;
+    for (size_t at = rule.find(f.name); at != std::string::npos; at = rule.find(f.name, at + 4 + f.name.size()))
+      rule.replace(at, f.name.size(), "mlp_" + f.name);
+    EXPECT_EQ(e->rule, rule) << f.name;
+  }
+  EXPECT_EQ(e2e.size(), 7 + BSplineTrajectoryOptions::Fields().Describe().size() + 1 +
+                            MlpTrajectoryOptions::Fields().Describe().size());
 }
 
 }  // namespace

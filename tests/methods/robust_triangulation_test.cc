@@ -280,7 +280,7 @@ TEST(RobustTriangulationOptions, RegistryBuildsAndChecksThem) {
   const auto* robust = dynamic_cast<const RobustTriangulationMethod*>(m.get());
   ASSERT_NE(robust, nullptr);
   EXPECT_EQ(robust->options().sigma_m, 0.05);
-  EXPECT_EQ(robust->options().min_confidence, 0.3);
+  EXPECT_EQ(robust->options().views.min_confidence, 0.3);
   node.Set("sigma_m", ConfigNode::Scalar("-1"));
   try {
     registry.Create("robust_triangulation", node);
@@ -299,7 +299,7 @@ TEST(RobustTriangulationOptions, RegistryBuildsAndChecksThem) {
     EXPECT_THAT(e.what(), HasSubstr("sigma_m"));
   }
   RobustTriangulationOptions bad;
-  bad.min_cameras = 1;
+  bad.views.min_cameras = 1;
   EXPECT_THROW(bad.Check(), Error);
   std::vector<std::string> names;
   for (const FieldInfo& f : registry.Get("robust_triangulation").options) names.push_back(f.name);

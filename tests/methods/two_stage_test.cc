@@ -470,7 +470,7 @@ TEST(TwoStageOptions, CheckNamesFieldValueAndRule) {
               ::testing::ThrowsMessage<Error>(HasSubstr(
                   "TwoStageOptions::sigma_m = -1. Violated constraint: sigma_m > 0")));
   o = TwoStageOptions();
-  o.min_cameras = 1;
+  o.views.min_cameras = 1;
   EXPECT_THAT([&] { o.Check(); },
               ::testing::ThrowsMessage<Error>(HasSubstr("TwoStageOptions::min_cameras = 1")));
   o = TwoStageOptions();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "tests/results/four_cameras.h"
 
@@ -15,7 +16,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
 
 // PINHOLE camera with power-of-two focal length and integer centre, so that a
 // point with dyadic coordinates projects to an exactly representable pixel and

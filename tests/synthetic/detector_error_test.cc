@@ -1,5 +1,6 @@
 #include "synthetic/detector_error.h"
 
+#include "core/angles.h"
 #include "tests/testing.h"
 
 #include <gmock/gmock.h>
@@ -24,7 +25,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
 
 // A hand-like 28-point trajectory around the flir8 target: the wrist wanders
 // a few centimetres, the hand pronates and supinates, the fingers flex. Only
