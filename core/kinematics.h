@@ -37,6 +37,8 @@
 
 #include <Eigen/Core>
 
+#include "core/angles.h"
+
 struct mjModel_;
 
 namespace hb {
@@ -370,5 +372,4 @@ Eigen::Matrix3d LeftJacobianSO3(const Eigen::Vector3d& r);
 
 }  // namespace hb
 
-#include "core/angles.h"
 #include "core/kinematics_impl.h"

@@ -5,6 +5,7 @@
 // registered in experiments/ (the composition root).
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -46,12 +47,46 @@ class Detector {
 };
 
 // What a method gets: never ground truth.
+// Intermediate results that several methods compute from the same inputs,
+// computed once per run: end_to_end's two-stage initialisation is the
+// two_stage method's fit when their options agree. The runner gives each
+// task a cache scoped to its trial's detections, rig and model; a value is
+// computed by the first task that asks and shared with the others (which
+// wait for it). A method must store only what depends on nothing but the
+// scope's inputs and the key, so that a reused value is bit-identical to a
+// recomputed one. Thread-safe.
+class IntermediateCache {
+ public:
+  virtual ~IntermediateCache() = default;
+  // Whether the cache was made for exactly these observations, rig and model
+  // (a method run on other inputs, e.g. with a camera held out, must not
+  // use it).
+  virtual bool Covers(const Observations2D* observations, const Rig* rig,
+                      const KinematicModel* model) const = 0;
+  virtual std::shared_ptr<const void> GetOrCompute(
+      const std::string& key, const std::function<std::shared_ptr<const void>()>& compute) = 0;
+};
+
 struct MethodInput {
   const Observations2D* observations = nullptr;
   const Rig* rig = nullptr;
   const KinematicModel* model = nullptr;  // nullptr for model-free methods
   uint64_t seed = 0;
+  // Optional (nullptr: compute everything); see CachedIntermediate.
+  IntermediateCache* intermediates = nullptr;
 };
+
+// compute() through the input's cache under `key` when it has one that
+// covers the input, else compute() itself.
+template <typename V, typename F>
+std::shared_ptr<const V> CachedIntermediate(const MethodInput& input, const std::string& key,
+                                            F compute) {
+  if (!input.intermediates ||
+      !input.intermediates->Covers(input.observations, input.rig, input.model))
+    return std::make_shared<const V>(compute());
+  return std::static_pointer_cast<const V>(input.intermediates->GetOrCompute(
+      key, [&]() -> std::shared_ptr<const void> { return std::make_shared<const V>(compute()); }));
+}
 
 class Method {
  public:

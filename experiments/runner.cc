@@ -147,6 +147,35 @@ struct DetectorMetricsEntry {
 };
 using DetectorMetricsCache = OnceCache<DetectorMetricsEntry>;
 
+// The methods' shared intermediates (core/plugins.h IntermediateCache), one
+// store for the run; each task sees it through a scope naming its
+// detections (data id) and model (sweep point), for exactly the
+// observations, rig and model the task passes its method.
+using IntermediateStore = OnceCache<void>;
+class ScopedIntermediates : public IntermediateCache {
+ public:
+  ScopedIntermediates(IntermediateStore* store, std::string scope,
+                      const Observations2D* observations, const Rig* rig,
+                      const KinematicModel* model)
+      : store_(store), scope_(std::move(scope)), observations_(observations), rig_(rig),
+        model_(model) {}
+  bool Covers(const Observations2D* observations, const Rig* rig,
+              const KinematicModel* model) const override {
+    return observations == observations_ && rig == rig_ && model == model_;
+  }
+  std::shared_ptr<const void> GetOrCompute(
+      const std::string& key, const std::function<std::shared_ptr<const void>()>& compute) override {
+    return store_->Get(scope_ + "\n" + key, compute);
+  }
+
+ private:
+  IntermediateStore* store_;
+  std::string scope_;
+  const Observations2D* observations_;
+  const Rig* rig_;
+  const KinematicModel* model_;
+};
+
 std::string DetectorMetricsKey(const std::string& data_id, const MetricsOptions& m) {
   return StrCat(data_id, "|", m.detector_metrics, "|",
                 Join([&] {
@@ -407,6 +436,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
 
   DataCache cache;
   DetectorMetricsCache detector_metrics_cache;
+  IntermediateStore intermediates;
   std::mutex model_mutex;
   std::map<int, std::shared_ptr<const KinematicModel>> model_cache;
   std::atomic<size_t> next{0};
@@ -511,6 +541,9 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
         model = m;
       }
       in.model = model.get();
+      ScopedIntermediates scope(&intermediates, StrCat(data_id, "|model of sweep point ", t.sweep_point),
+                                &obs, &trial.rig, in.model);
+      in.intermediates = &scope;
       if (point.data.source == "recordings")
         for (const std::string& w : RecordingWarnings(point, t.trial_id))
           record.notes.push_back("warning: " + w);

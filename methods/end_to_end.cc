@@ -798,7 +798,10 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   CheckFitInput(observations, *input.rig);
   TwoStageOptions two_stage;
   two_stage.views.min_confidence = options_.min_confidence;
-  const ModelFit init = FitTwoStage(observations, *input.rig, *input.model, two_stage);
+  // The run's two_stage task for this trial and detector computes the same
+  // fit when its options are these: computed once (CachedTwoStageFit).
+  const std::shared_ptr<const ModelFit> init_fit = CachedTwoStageFit(input, two_stage);
+  const ModelFit& init = *init_fit;
   // The initial fit's reprojection errors scale both the Huber threshold and the gate.
   const bool need_init_errors = options_.huber_median_factor > 0 || options_.gate_median_factor > 0;
   const std::vector<double> init_errors =

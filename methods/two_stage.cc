@@ -371,13 +371,21 @@ TwoStageMethod::TwoStageMethod(const TwoStageOptions& options) : options_(option
   CheckCombined(options_);
 }
 
+std::shared_ptr<const ModelFit> CachedTwoStageFit(const MethodInput& input,
+                                                  const TwoStageOptions& options) {
+  if (!input.observations || !input.rig || !input.model)
+    HB_THROW("two_stage: needs observations, a camera rig and a kinematic model");
+  return CachedIntermediate<ModelFit>(
+      input, "two_stage_fit\n" + TwoStageOptions::Fields().Dump(options).ToYaml(),
+      [&] { return FitTwoStage(*input.observations, *input.rig, *input.model, options); });
+}
+
 Reconstruction TwoStageMethod::Reconstruct(const MethodInput& input) const {
   if (!input.observations) HB_THROW("two_stage: no observations given");
   if (!input.rig) HB_THROW("two_stage: no camera rig given");
   if (!input.model) HB_THROW("two_stage: no kinematic model given (the method needs one)");
   return ModelFitToReconstruction(*input.model, input.observations->keypoints(),
-                                  FitTwoStage(*input.observations, *input.rig, *input.model,
-                                              options_));
+                                  *CachedTwoStageFit(input, options_));
 }
 
 }  // namespace hb

@@ -23,6 +23,7 @@
 // get status no_marker in the Reconstruction. Every solve is single-threaded
 // (bit-identical results whatever runs beside it, docs/architecture.md s.11).
 
+#include <memory>
 #include <string>
 
 #include "core/data.h"
@@ -114,12 +115,20 @@ struct TwoStageOptions {
 ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
                      const TwoStageOptions& options);
 
+// FitTwoStage(*input.observations, *input.rig, *input.model, options)
+// through the input's intermediate cache (core/plugins.h), keyed by the
+// effective options: the two_stage method and end_to_end's initialisation
+// of one trial and detector share one fit when their options agree
+// (bit-identical to a fit of its own). Needs observations, rig and model.
+std::shared_ptr<const ModelFit> CachedTwoStageFit(const MethodInput& input,
+                                                  const TwoStageOptions& options);
+
 class TwoStageMethod : public Method {
  public:
   explicit TwoStageMethod(const TwoStageOptions& options);
   bool NeedsModel() const override { return true; }
   // ModelFitToReconstruction(FitTwoStage(...)) for the observations'
-  // keypoint set. Throws hb::Error without observations, rig or model, and
+  // keypoint set (the fit through CachedTwoStageFit). Throws hb::Error without observations, rig or model, and
   // for the input FitTwoStage refuses.
   Reconstruction Reconstruct(const MethodInput& input) const override;
   const TwoStageOptions& options() const { return options_; }

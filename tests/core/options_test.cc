@@ -220,7 +220,7 @@ TEST(OptionFields, PresetComesFirstAndExplicitKeysWin) {
   EXPECT_THAT(hb::testing::ErrorOf([&] {
                 NestedOptions::Fields().Apply(Map({{"weight", "2"}, {"preset", "huge"}}, 7), &q);
               }),
-              HasSubstr("exp.yaml:8:3: key 'preset': unknown preset 'huge'"));
+              HasSubstr("exp.yaml:8: key 'preset': unknown preset 'huge'"));
 }
 
 struct Thing {

@@ -6,7 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <map>
 #include <random>
 
 #include "core/config.h"
@@ -14,6 +16,7 @@
 #include "core/marker_map.h"
 #include "core/registry.h"
 #include "methods/reprojection_objective.h"
+#include "methods/two_stage.h"
 #include "tests/methods/arm_model.h"
 #include "tests/methods/ring_scene.h"
 #include "tests/testing.h"
@@ -351,6 +354,78 @@ MethodInput InputFor(const Synthetic& s) {
   return input;
 }
 
+// An intermediate cache for one input that counts what it computes.
+class CountingCache : public IntermediateCache {
+ public:
+  explicit CountingCache(const MethodInput& input) : input_(input) {}
+  bool Covers(const Observations2D* o, const Rig* r, const KinematicModel* m) const override {
+    return o == input_.observations && r == input_.rig && m == input_.model;
+  }
+  std::shared_ptr<const void> GetOrCompute(
+      const std::string& key, const std::function<std::shared_ptr<const void>()>& compute) override {
+    auto it = values_.find(key);
+    if (it != values_.end()) return it->second;
+    ++computed;
+    return values_[key] = compute();
+  }
+  int computed = 0;
+
+ private:
+  MethodInput input_;
+  std::map<std::string, std::shared_ptr<const void>> values_;
+};
+
+void ExpectSameReconstruction(const Reconstruction& a, const Reconstruction& b) {
+  ASSERT_EQ(a.keypoints_in_world.data().size(), b.keypoints_in_world.data().size());
+  for (size_t i = 0; i < a.keypoints_in_world.data().size(); ++i) {
+    if (!(std::isnan(a.keypoints_in_world.data()[i]) && std::isnan(b.keypoints_in_world.data()[i]))) {
+      ASSERT_EQ(a.keypoints_in_world.data()[i], b.keypoints_in_world.data()[i]) << i;
+    }
+  }
+  ASSERT_EQ(a.joint_angles.size(), b.joint_angles.size());
+  for (size_t i = 0; i < a.joint_angles.size(); ++i) {
+    if (!(std::isnan(a.joint_angles[i]) && std::isnan(b.joint_angles[i]))) {
+      ASSERT_EQ(a.joint_angles[i], b.joint_angles[i]) << i;
+    }
+  }
+  EXPECT_EQ(a.scales, b.scales);
+  EXPECT_EQ(a.point_status, b.point_status);
+}
+
+// end_to_end's initialisation is the two_stage method's fit at the options
+// it uses (min_confidence, the other two-stage defaults): with a cache, the
+// two methods compute it once, and both results are bit-identical to those
+// without one. A camera held out (other observations) is not served from
+// the cache.
+TEST(EndToEndMethod, SharesItsTwoStageInitialisationWithTheTwoStageMethod) {
+  const Synthetic s = MakeSynthetic(20, 1, false);
+  const MethodInput plain = InputFor(s);
+  const Reconstruction e2e_alone = EndToEndMethod(EndToEndOptions()).Reconstruct(plain);
+  const Reconstruction two_stage_alone = TwoStageMethod(TwoStageOptions()).Reconstruct(plain);
+  MethodInput cached = plain;
+  CountingCache cache(plain);
+  cached.intermediates = &cache;
+  const Reconstruction e2e = EndToEndMethod(EndToEndOptions()).Reconstruct(cached);
+  EXPECT_EQ(cache.computed, 1);
+  const Reconstruction two_stage = TwoStageMethod(TwoStageOptions()).Reconstruct(cached);
+  EXPECT_EQ(cache.computed, 1) << "the two_stage method refitted what end_to_end had fitted";
+  ExpectSameReconstruction(e2e, e2e_alone);
+  ExpectSameReconstruction(two_stage, two_stage_alone);
+  // Other two-stage options: another fit.
+  TwoStageOptions other;
+  other.median_window = 3;
+  TwoStageMethod(other).Reconstruct(cached);
+  EXPECT_EQ(cache.computed, 2);
+  // Other observations through the same input: not served.
+  const Observations2D fewer = s.observations.SelectCameras({0, 1, 2, 3, 4, 5, 6});
+  const Rig rig7(std::vector<Camera>(s.rig.cameras().begin(), s.rig.cameras().begin() + 7));
+  MethodInput held_out = cached;
+  held_out.observations = &fewer;
+  held_out.rig = &rig7;
+  TwoStageMethod(TwoStageOptions()).Reconstruct(held_out);
+  EXPECT_EQ(cache.computed, 2);
+}
+
 TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
   const Synthetic s = MakeSynthetic(30, 1, false);
   MethodInput input = InputFor(s);
@@ -616,7 +691,7 @@ TEST(EndToEndOptions, EveryBSplineOptionIsReachable) {
       rule.replace(at, f.name.size(), "mlp_" + f.name);
     EXPECT_EQ(e->rule, rule) << f.name;
   }
-  EXPECT_EQ(e2e.size(), 7 + BSplineTrajectoryOptions::Fields().Describe().size() + 1 +
+  EXPECT_EQ(e2e.size(), 6 + BSplineTrajectoryOptions::Fields().Describe().size() + 1 +
                             MlpTrajectoryOptions::Fields().Describe().size());
 }
 
