@@ -222,7 +222,10 @@ const OptionFields<SyntheticErrorOptions>& SyntheticErrorOptions::Fields() {
            .Add("burst_offset_segments", &O::burst_offset_segments, "",
                 "displacement of a burst's detections, in mean segment lengths of the digit",
                 Rule::Positive())
-           .Add("seed", &O::seed, "", "combined with the task seed");
+           .Add("seed", &O::seed, "", "combined with the task seed")
+           // The preset in its world first, then every explicit key on top.
+           .Preset({"preset", "world"},
+                   [](O* o) { *o = SyntheticErrorPreset(o->preset, o->world); });
   return *f;
 }
 
