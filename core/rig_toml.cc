@@ -1,9 +1,12 @@
-// anipose / Pose2Sim calibration.toml (docs/rig_formats.md). The only file
-// that includes toml++.
+// anipose / Pose2Sim calibration.toml (docs/rig_formats.md) and anipose's
+// board description (ReadAniposeBoard, core/calibration/board.h). The only
+// file that includes toml++.
 
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdint>
 #include <cmath>
 #include <cstdlib>
 #include <iomanip>
@@ -12,9 +15,12 @@
 #include <utility>
 #include <vector>
 
+#include "core/calibration/aruco_adapter.h"
+#include "core/calibration/board.h"
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/rig_toml.h"
+#include "core/text_file.h"
 
 namespace hb::rig_internal {
 namespace {
@@ -281,3 +287,97 @@ std::string FormatTomlRig(const Rig& rig, const std::string& destination) {
 }
 
 }  // namespace hb::rig_internal
+
+namespace hb {
+
+BoardOptions ReadAniposeBoard(const std::string& path, double unit_m) {
+  using rig_internal::Number;
+  using rig_internal::TypeName;
+  if (!(unit_m > 0) || !std::isfinite(unit_m))
+    HB_THROW(path, ": anipose board unit ", unit_m, " m: must be > 0");
+  const std::string text = ReadTextFile(path);
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    HB_THROW(path, ":", e.source().begin.line, ":", e.source().begin.column,
+             ": TOML syntax error: ", e.description());
+  }
+  // anipose's config.toml has the fields in [calibration]; a board-only file
+  // may have them at the top level.
+  const toml::table* calib = root["calibration"].as_table();
+  const std::string prefix = calib ? "[calibration]." : "";
+  if (!calib) calib = &root;
+  auto where = [&](const std::string& key) {
+    const toml::node* n = calib->get(key);
+    return n ? StrCat(path, ":", n->source().begin.line, ": ", prefix, key)
+             : StrCat(path, ": ", prefix, key);
+  };
+  auto integer = [&](const std::string& key) {
+    const toml::node* n = calib->get(key);
+    if (!n) HB_THROW(where(key), ": missing");
+    const auto* i = n->as_integer();
+    if (!i) HB_THROW(where(key), ": expected an integer, got a ", TypeName(*n));
+    return i->get();
+  };
+  auto length_m = [&](const std::string& key) {
+    const double v = Number(calib->get(key), where(key));
+    if (!(v > 0)) HB_THROW(where(key), " = ", v, ": must be > 0");
+    return v * unit_m;
+  };
+
+  BoardOptions board;
+  const toml::node* type = calib->get("board_type");
+  if (!type) HB_THROW(where("board_type"), ": missing (\"charuco\" or \"checkerboard\")");
+  if (!type->as_string())
+    HB_THROW(where("board_type"), ": expected a string, got a ", TypeName(*type));
+  std::string kind = type->as_string()->get();
+  std::transform(kind.begin(), kind.end(), kind.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (kind != "charuco" && kind != "checkerboard")
+    HB_THROW(where("board_type"), " = \"", type->as_string()->get(), "\": handbench reads "
+             "\"charuco\" and \"checkerboard\" boards", kind == "aruco" ? " (not ArUco grids)" : "");
+  board.type = kind;
+
+  const toml::node* size = calib->get("board_size");
+  if (!size) HB_THROW(where("board_size"), ": missing ([x, y])");
+  const toml::array* xy = size->as_array();
+  if (!xy || xy->size() != 2)
+    HB_THROW(where("board_size"), ": expected [x, y], two integers");
+  int counts[2];
+  for (size_t k = 0; k < 2; ++k) {
+    const auto* i = xy->get(k)->as_integer();
+    if (!i) HB_THROW(where("board_size"), "[", k, "]: expected an integer, got a ", TypeName(*xy->get(k)));
+    counts[k] = static_cast<int>(i->get());
+  }
+  // anipose: squares for charuco, inner corners for a checkerboard.
+  const int extra = kind == "checkerboard" ? 1 : 0;
+  const int minimum = kind == "checkerboard" ? 2 : 3;
+  for (int k = 0; k < 2; ++k)
+    if (counts[k] < minimum)
+      HB_THROW(where("board_size"), "[", k, "] = ", counts[k], ": at least ", minimum,
+               kind == "checkerboard" ? " inner corners" : " squares", " are needed");
+  board.squares_x = counts[0] + extra;
+  board.squares_y = counts[1] + extra;
+  board.square_m = length_m("board_square_side_length");
+  if (kind == "charuco") {
+    board.marker_m = length_m("board_marker_length");
+    if (!(board.marker_m < board.square_m))
+      HB_THROW(where("board_marker_length"), " = ", board.marker_m / unit_m,
+               ": must be less than board_square_side_length (", board.square_m / unit_m, ")");
+    const int64_t bits = integer("board_marker_bits");
+    const int64_t number = integer("board_marker_dict_number");
+    board.dictionary = StrCat("DICT_", bits, "X", bits, "_", number);
+    const std::vector<std::string> known = ArucoDictionaryNames();
+    if (std::find(known.begin(), known.end(), board.dictionary) == known.end())
+      HB_THROW(where("board_marker_bits"), " = ", bits, ", board_marker_dict_number = ", number,
+               ": no OpenCV dictionary ", board.dictionary, " (bits 4-7, numbers 50, 100, 250, 1000)");
+  }
+  try {
+    board.Check();
+  } catch (const Error& e) {
+    HB_THROW(path, ": ", e.what());
+  }
+  return board;
+}
+
+}  // namespace hb

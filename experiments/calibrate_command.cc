@@ -125,6 +125,58 @@ Figure CoverageFigure(const BoardObservations& obs, const CalibrationResult& r) 
   return fig;
 }
 
+// Per camera, the 1-sigma projection uncertainty at the working distance over
+// the image (one colour scale for all cameras, shown by the last panel).
+Figure UncertaintyFigure(const BoardObservations& obs, const CalibrationResult& r) {
+  const ProjectionUncertainty& u = r.uncertainty;
+  char title[160];
+  std::snprintf(title, sizeof(title),
+                "Projection uncertainty (1-sigma, worst direction) at %.2f m, mrcal's method",
+                u.distance_m);
+  Figure fig = PerCameraFigure(title, obs.NumCameras() + 1);
+  double top = 0;
+  for (const CameraUncertainty& c : u.cameras) top = std::max(top, c.worst_px);
+  top = top > 0 ? top : 1;
+  for (int c = 0; c < obs.NumCameras(); ++c) {
+    const CameraUncertainty& cu = u.cameras[c];
+    Panel p = ImagePanel(obs, c, obs.cameras[c]);
+    HeatMap& h = p.heat_map;
+    h.nx = cu.grid_x;
+    h.ny = cu.grid_y;
+    h.x_min = 0;
+    h.x_max = obs.image_sizes[c].x() - 1.0;
+    h.y_min = -(obs.image_sizes[c].y() - 1.0);  // -v: heat-map row 0 is the image's last row
+    h.y_max = 0;
+    for (int j = cu.grid_y - 1; j >= 0; --j)
+      for (int i = 0; i < cu.grid_x; ++i) h.values.push_back(cu.grid_px[j * cu.grid_x + i]);
+    h.v_min = 0;
+    h.v_max = top;
+    Series worst;
+    worst.color = Color{1, 0.2, 0.2};
+    worst.markers = true;
+    worst.x = {cu.worst_pixel.x()};
+    worst.y = {-cu.worst_pixel.y()};
+    p.series.push_back(std::move(worst));
+    char note[120];
+    std::snprintf(note, sizeof(note), "centre %.3f px, worst %.3f px (red dot)", cu.centre_px,
+                  cu.worst_px);
+    p.note = note;
+    fig.panels.push_back(std::move(p));
+  }
+  Panel scale;
+  scale.title = "colour scale";
+  scale.x_axis = {"", 0.0, 1.0, 1.0};
+  scale.y_axis = {"1-sigma (px)", 0.0, top, std::nullopt};
+  scale.legend = "none";
+  scale.heat_map.nx = 2;
+  scale.heat_map.ny = 64;
+  scale.heat_map.y_max = top;
+  for (int j = 0; j < 64; ++j) scale.heat_map.values.insert(scale.heat_map.values.end(), 2, top * j / 63);
+  scale.heat_map.v_max = top;
+  fig.panels.push_back(std::move(scale));
+  return fig;
+}
+
 void PrintSummary(const CalibrationResult& r, std::ostream& log) {
   char buf[200];
   std::snprintf(buf, sizeof(buf), "RMS reprojection error %.3f px, %d outlier corners, %d frames\n",
@@ -136,6 +188,22 @@ void PrintSummary(const CalibrationResult& r, std::ostream& log) {
                   f.name.c_str(), f.views, f.rms_px, f.worst_px, f.outliers, 100 * f.coverage);
     log << buf;
   }
+  const ProjectionUncertainty& u = r.uncertainty;
+  if (u.computed()) {
+    std::snprintf(buf, sizeof(buf),
+                  "projection uncertainty (mrcal's method, 1-sigma) at %.2f m, corner noise %.3f "
+                  "px:\n",
+                  u.distance_m, u.observed_sigma_px);
+    log << buf;
+    for (size_t c = 0; c < u.cameras.size(); ++c) {
+      std::snprintf(buf, sizeof(buf), "  %-12s centre %.3f px  worst %.3f px at (%.0f, %.0f)\n",
+                    r.cameras[c].name.c_str(), u.cameras[c].centre_px, u.cameras[c].worst_px,
+                    u.cameras[c].worst_pixel.x(), u.cameras[c].worst_pixel.y());
+      log << buf;
+    }
+  } else {
+    log << "projection uncertainty not computed: " << u.skipped << "\n";
+  }
   for (const std::string& w : r.warnings) log << "warning: " << w << "\n";
 }
 
@@ -145,10 +213,12 @@ std::vector<std::string> WriteCalibrationFigures(const BoardObservations& obs,
                                                  const CalibrationResult& r,
                                                  const std::string& out_dir) {
   std::vector<std::string> names;
-  const std::vector<std::pair<std::string, Figure>> figures = {
+  std::vector<std::pair<std::string, Figure>> figures = {
       {"residual_histograms", HistogramFigure(obs, r)},
       {"residual_fields", FieldFigure(obs, r)},
       {"coverage", CoverageFigure(obs, r)}};
+  if (r.uncertainty.computed() && r.uncertainty.cameras.size() == obs.cameras.size())
+    figures.emplace_back("uncertainty", UncertaintyFigure(obs, r));
   for (const auto& [stem, fig] : figures) {
     WriteFigure(fig, (fs::path(out_dir) / stem).string());
     names.push_back(stem + ".png");
@@ -165,7 +235,7 @@ CalibrationResult RunCalibrate(const std::string& config_path, const std::string
   fs::create_directories(out_dir, ec);
   if (!fs::is_directory(out_dir)) HB_THROW(out_dir, ": cannot create the output directory");
   if (config.corners.empty()) WriteCornersVnl(obs, (fs::path(out_dir) / "corners.vnl").string());
-  const CalibrationResult r = Calibrate(obs, config.solve);
+  const CalibrationResult r = Calibrate(obs, config.solve, config.diagnostics);
   WriteRig(r.rig, (fs::path(out_dir) / "cameramodels").string(), RigFormat::kMrcal);
   std::vector<std::string> written = {"cameramodels/"};
   const LensModel& lens = r.rig[0].lens();

@@ -179,6 +179,10 @@ void Extent(const Panel& p, bool y_axis, double* lo, double* hi) {
       }
     }
   }
+  if (!p.heat_map.values.empty()) {
+    take(y_axis ? p.heat_map.y_min : p.heat_map.x_min);
+    take(y_axis ? p.heat_map.y_max : p.heat_map.x_max);
+  }
   if (!std::isfinite(*lo)) *lo = 0, *hi = 1;
 }
 
@@ -257,10 +261,28 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
     painter->Text(TickLabel(t, ystep), L.left_px - 8, py, kTickPx, HAlign::kRight, VAlign::kMiddle);
   }
 
-  // Bands, then lines, clipped to the axes box.
+  // Heat map, bands, then lines, clipped to the axes box.
   cairo_save(cr);
   cairo_rectangle(cr, L.left_px, L.top_px, bw, bh);
   cairo_clip(cr);
+  if (const HeatMap& h = panel.heat_map; !h.values.empty()) {
+    const double dx = (h.x_max - h.x_min) / (h.nx - 1), dy = (h.y_max - h.y_min) / (h.ny - 1);
+    for (int j = 0; j < h.ny; ++j)
+      for (int i = 0; i < h.nx; ++i) {
+        const double v = h.values[static_cast<size_t>(j) * h.nx + i];
+        if (!std::isfinite(v)) continue;
+        const double x0 = std::max(h.x_min, h.x_min + (i - 0.5) * dx);
+        const double x1 = std::min(h.x_max, h.x_min + (i + 0.5) * dx);
+        const double y0 = std::max(h.y_min, h.y_min + (j - 0.5) * dy);
+        const double y1 = std::min(h.y_max, h.y_min + (j + 0.5) * dy);
+        const Color c = ViridisColor((v - h.v_min) / (h.v_max - h.v_min));
+        const double px0 = std::round(L.PixelX(x0)), px1 = std::round(L.PixelX(x1));
+        const double py0 = std::round(L.PixelY(y1)), py1 = std::round(L.PixelY(y0));
+        cairo_rectangle(cr, px0, py0, px1 - px0, py1 - py0);
+        cairo_set_source_rgb(cr, c.r, c.g, c.b);
+        cairo_fill(cr);
+      }
+  }
   for (const Series& s : panel.series) {
     if (s.band_lower.empty()) continue;
     for (const auto& [b, e] : FiniteRuns(s, true)) {
@@ -408,6 +430,21 @@ Color PaletteColor(int index) {
   return kColors[((index % n) + n) % n];
 }
 
+Color ViridisColor(double t) {
+  // matplotlib's viridis at 0, 1/8, ..., 1, linearly interpolated.
+  static const double kStops[9][3] = {
+      {0.267, 0.005, 0.329}, {0.283, 0.141, 0.458}, {0.254, 0.265, 0.530},
+      {0.207, 0.372, 0.553}, {0.164, 0.471, 0.558}, {0.128, 0.567, 0.551},
+      {0.135, 0.659, 0.518}, {0.478, 0.821, 0.318}, {0.993, 0.906, 0.144}};
+  if (!std::isfinite(t)) t = 0;
+  t = std::clamp(t, 0.0, 1.0) * 8;
+  const int k = std::min(7, static_cast<int>(t));
+  const double f = t - k;
+  return {kStops[k][0] + f * (kStops[k + 1][0] - kStops[k][0]),
+          kStops[k][1] + f * (kStops[k + 1][1] - kStops[k][1]),
+          kStops[k][2] + f * (kStops[k + 1][2] - kStops[k][2])};
+}
+
 void Figure::Check() const {
   if (width_px < 100 || height_px < 100) {
     HB_THROW("Figure '", title, "': size ", width_px, "x", height_px, " px; both must be >= 100");
@@ -430,6 +467,13 @@ void Figure::Check() const {
       if (a->tick_step && !(*a->tick_step > 0 && std::isfinite(*a->tick_step))) {
         HB_THROW(where, ": axis '", a->label, "' has tick_step ", *a->tick_step, "; must be > 0");
       }
+    }
+    if (const HeatMap& h = panel.heat_map; !h.values.empty()) {
+      if (h.nx < 2 || h.ny < 2 || h.values.size() != static_cast<size_t>(h.nx) * h.ny)
+        HB_THROW(where, ": heat map of ", h.nx, "x", h.ny, " nodes (each >= 2) has ",
+                 h.values.size(), " values");
+      if (!(h.x_min < h.x_max && h.y_min < h.y_max && h.v_min < h.v_max))
+        HB_THROW(where, ": heat map spans and value range must have min < max");
     }
     for (const Series& s : panel.series) {
       if (s.x.size() != s.y.size()) {

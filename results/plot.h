@@ -58,10 +58,27 @@ struct Axis {
   std::optional<double> tick_step;
 };
 
+// A heat map under a panel's series: nx x ny values at the nodes of a grid
+// spanning [x_min, x_max] x [y_min, y_max] (data units), row-major, row 0 at
+// y_min; node (i, j) is painted as the cell centred on it (cells at the edges
+// are clipped to the span). Colours: viridis from v_min (dark blue) to v_max
+// (yellow), clamped; non-finite values are not painted.
+struct HeatMap {
+  int nx = 0;
+  int ny = 0;
+  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;
+  std::vector<double> values;  // empty = no heat map
+  double v_min = 0;
+  double v_max = 1;
+};
+// The heat map's colour of t in [0, 1] (viridis, clamped).
+Color ViridisColor(double t);
+
 struct Panel {
   std::string title;
   Axis x_axis;
   Axis y_axis;
+  HeatMap heat_map;
   std::vector<Series> series;
   // Legend corner: "upper right", "upper left", "lower right", "lower left",
   // or "none".

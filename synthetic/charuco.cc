@@ -16,12 +16,6 @@ const OptionFields<CharucoBoardOptions>& CharucoBoardOptions::Fields() {
   using O = CharucoBoardOptions;
   static const auto* f =
       &(*new OptionFields<O>("CharucoBoardOptions"))
-           .Add("squares_x", &O::squares_x, "", "squares along the board's x", Rule::AtLeast(2))
-           .Add("squares_y", &O::squares_y, "", "squares along the board's y", Rule::AtLeast(2))
-           .Add("square_m", &O::square_m, "m", "square side", Rule::Positive())
-           .Add("marker_m", &O::marker_m, "m", "marker side (< square_m)", Rule::Positive())
-           .Add("dictionary", &O::dictionary, "", "OpenCV predefined ArUco dictionary",
-                Rule::OneOf(ArucoDictionaryNames()))
            .Add("margin_m", &O::margin_m, "m", "white border around the squares",
                 Rule::NonNegative())
            .Add("pixels_per_square", &O::pixels_per_square, "px",
@@ -29,22 +23,12 @@ const OptionFields<CharucoBoardOptions>& CharucoBoardOptions::Fields() {
   return *f;
 }
 
-BoardOptions CharucoBoardOptions::Calibration() const {
-  BoardOptions b;
-  b.type = "charuco";
-  b.squares_x = squares_x;
-  b.squares_y = squares_y;
-  b.square_m = square_m;
-  b.marker_m = marker_m;
-  b.dictionary = dictionary;
-  return b;
-}
-
 void CharucoBoardOptions::Check() const {
+  board.Check();
+  if (!board.IsCharuco())
+    HB_THROW("BoardOptions::type = ", board.type,
+             ". Violated constraint: type == charuco (a CharucoBoard renders ChArUco boards)");
   Fields().Check(*this);
-  if (!(marker_m < square_m))
-    HB_THROW("CharucoBoardOptions::marker_m = ", FormatDouble(marker_m),
-             ". Violated constraint: marker_m < square_m (", FormatDouble(square_m), ")");
 }
 
 const OptionFields<CharucoRenderOptions>& CharucoRenderOptions::Fields() {
@@ -75,7 +59,8 @@ namespace {
 
 CharucoBoardAdapter MakeAdapter(const CharucoBoardOptions& o) {
   o.Check();
-  return CharucoBoardAdapter(o.squares_x, o.squares_y, o.square_m, o.marker_m, o.dictionary);
+  const BoardOptions& b = o.board;
+  return CharucoBoardAdapter(b.squares_x, b.squares_y, b.square_m, b.marker_m, b.dictionary);
 }
 
 }  // namespace
@@ -84,9 +69,10 @@ CharucoBoard::CharucoBoard(const CharucoBoardOptions& options)
     : options_(options), adapter_(MakeAdapter(options)) {
   corners_in_board_ = adapter_.ChessboardCorners();
   const int pps = options.pixels_per_square;
-  texels_per_m_ = pps / options.square_m;
+  texels_per_m_ = pps / options.board.square_m;
   margin_px_ = static_cast<int>(std::lround(options.margin_m * texels_per_m_));
-  const cv::Mat drawn = adapter_.Draw(options.squares_x * pps, options.squares_y * pps);
+  const cv::Mat drawn =
+      adapter_.Draw(options.board.squares_x * pps, options.board.squares_y * pps);
   cv::copyMakeBorder(drawn, texture_, margin_px_, margin_px_, margin_px_, margin_px_,
                      cv::BORDER_CONSTANT, cv::Scalar(255));
 }

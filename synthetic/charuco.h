@@ -31,24 +31,22 @@
 
 namespace hb {
 
-// The board's geometry and texture. Defaults: the paper's 7x5 board with 110
-// mm squares and 80 mm markers.
+// The board's geometry and texture. The geometry is core/calibration's
+// BoardOptions (one description of the board for rendering, detection and
+// calibration; its type must be "charuco"); the defaults are the paper's 7x5
+// board with 110 mm squares and 80 mm markers. Corner k of
+// board.Corners() is ChArUco corner id k, at corners_in_board()[k] -
+// (square_m, square_m, 0).
 struct CharucoBoardOptions {
-  int squares_x = 7;            // squares along the board's x
-  int squares_y = 5;            // squares along the board's y
-  double square_m = 0.110;      // square side, metres
-  double marker_m = 0.080;      // marker side, metres (< square_m)
-  std::string dictionary = "DICT_4X4_50";  // OpenCV predefined ArUco dictionary
+  BoardOptions board;           // squares, square and marker sides, dictionary
   double margin_m = 0.03;       // white border around the squares, metres
   int pixels_per_square = 120;  // texture resolution, pixels per square side
 
-  // Throws "CharucoBoardOptions::field = value. Violated constraint: rule".
+  // Throws "BoardOptions::field = value. Violated constraint: rule" for the
+  // board, "CharucoBoardOptions::..." for the texture fields.
   void Check() const;
+  // The texture fields (the board's are BoardOptions::Fields()).
   static const OptionFields<CharucoBoardOptions>& Fields();
-  // The board as core/calibration describes it (its geometry, without the
-  // texture): corner k of BoardOptions::Corners() is ChArUco corner id k, at
-  // corners_in_board()[k] - (square_m, square_m, 0).
-  BoardOptions Calibration() const;
 };
 
 // How one view is rendered.

@@ -38,6 +38,19 @@ struct BoardOptions {
   static const OptionFields<BoardOptions>& Fields();
 };
 
+// anipose's board description: the [calibration] table of anipose's
+// config.toml (or the same fields at the top level of a board file):
+// board_type ("charuco" or "checkerboard"; anipose's "aruco" grids are not
+// read), board_size [x, y] (squares for charuco, inner corners for a
+// checkerboard, as anipose documents), board_square_side_length,
+// board_marker_length, board_marker_bits and board_marker_dict_number (charuco:
+// OpenCV's DICT_<bits>X<bits>_<number>); other keys are ignored. anipose's
+// lengths are in any unit (its 3D output takes that unit; its examples use
+// mm): `unit_m` is that unit in metres. Throws hb::Error naming the file, the
+// line and the field for a missing field, a wrong type or a bad value.
+// Defined in core/rig_toml.cc (the one file compiling toml++).
+BoardOptions ReadAniposeBoard(const std::string& path, double unit_m);
+
 // One camera's view of the board in one frame: the full grid of corners, each
 // (u, v, weight) in pixels; weight > 0 = seen, weight <= 0 = not seen. An empty
 // grid = the board was not found.

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/calibration/diagnostics.h"
+#include "core/calibration/problem.h"
 #include "core/calibration/seed.h"
 #include "core/error.h"
 
@@ -35,10 +36,41 @@ const OptionFields<CalibrationOptions>& CalibrationOptions::Fields() {
   return *f;
 }
 
+const OptionFields<DiagnosticsOptions>& DiagnosticsOptions::Fields() {
+  using O = DiagnosticsOptions;
+  static const auto* f =
+      &(*new OptionFields<O>("DiagnosticsOptions"))
+           .Add("uncertainty", &O::uncertainty, "",
+                "compute mrcal's projection uncertainty at the working distance")
+           .Add("uncertainty_distance_m", &O::uncertainty_distance_m, "m",
+                "working distance of the uncertainty; 0 = median camera-to-board distance",
+                Rule::NonNegative())
+           .Add("uncertainty_grid", &O::uncertainty_grid, "",
+                "grid points along the image width for the worst value and the heat map",
+                Rule::Range(2, 200))
+           .Add("uncertainty_warning_px", &O::uncertainty_warning_px, "px",
+                "warn when a camera's worst 1-sigma projection uncertainty exceeds this",
+                Rule::Positive());
+  return *f;
+}
+
+void DiagnosticsOptions::Check() const { Fields().Check(*this); }
+
 void CalibrationOptions::Check() const {
   Fields().Check(*this);
   LensModel::FromName(lens_model);
 }
+
+namespace calibration_internal {
+
+mrcal_problem_constants_t ProblemConstants() {
+  mrcal_problem_constants_t constants{};
+  constants.point_min_range = 0.01;
+  constants.point_max_range = 1000;
+  return constants;
+}
+
+}  // namespace calibration_internal
 
 namespace {
 
@@ -56,18 +88,7 @@ std::vector<double> SeedIntrinsics(const std::vector<double>& opencv, const Lens
   return out;
 }
 
-struct Problem {
-  LensModel lens;
-  std::vector<double> intrinsics;            // C x NumParams
-  std::vector<mrcal_pose_t> extrinsics;      // cameras 1..C-1, cam_from_ref
-  std::vector<mrcal_pose_t> frames;          // used frames, ref_from_board
-  std::vector<int> frame_of;                 // used frame -> observation frame index
-  std::vector<mrcal_observation_board_t> observations;
-  std::vector<mrcal_point3_t> pool;          // observations x corners
-  std::vector<bool> seen;                    // pool entry was a seen corner
-  std::vector<int> imager;                   // C x 2
-  mrcal_calobject_warp_t warp{};
-};
+using Problem = calibration_internal::MrcalProblem;
 
 mrcal_pose_t ToPose(const RigidTransform& t) {
   mrcal_pose_t p;
@@ -122,9 +143,7 @@ mrcal_stats_t Optimize(Problem* p, const BoardOptions& board, mrcal_problem_sele
   const int C = static_cast<int>(p->imager.size() / 2);
   const int Nobs = static_cast<int>(p->observations.size());
   const int Nframes = static_cast<int>(p->frames.size());
-  mrcal_problem_constants_t constants{};
-  constants.point_min_range = 0.01;
-  constants.point_max_range = 1000;
+  const mrcal_problem_constants_t constants = calibration_internal::ProblemConstants();
   double* xbuf = nullptr;
   int xsize = 0;
   if (x) {
@@ -138,6 +157,7 @@ mrcal_stats_t Optimize(Problem* p, const BoardOptions& board, mrcal_problem_sele
       nullptr, &p->warp, C, C - 1, Nframes, 0, 0, p->observations.data(), nullptr, Nobs, 0,
       p->pool.data(), &p->lens.mrcal(), p->imager.data(), sel, &constants, board.square_m,
       board.CornersX(), board.CornersY(), false, false);
+  p->selections = sel;
   if (!(stats.rms_reproj_error__pixels >= 0) || !std::isfinite(stats.rms_reproj_error__pixels))
     HB_THROW("mrcal_optimize failed (RMS ", stats.rms_reproj_error__pixels,
              "); check the board description and the recordings");
@@ -185,8 +205,10 @@ RigidTransform WorldFromRef(const BoardObservations& obs, const Problem& p,
 
 }  // namespace
 
-CalibrationResult Calibrate(const BoardObservations& obs, const CalibrationOptions& options) {
+CalibrationResult Calibrate(const BoardObservations& obs, const CalibrationOptions& options,
+                            const DiagnosticsOptions& diagnostics) {
   options.Check();
+  diagnostics.Check();
   obs.CheckConsistent();
   const LensModel lens = LensModel::FromName(options.lens_model);
   std::vector<std::vector<bool>> usable(obs.NumCameras());
@@ -214,6 +236,9 @@ CalibrationResult Calibrate(const BoardObservations& obs, const CalibrationOptio
                          cam_from_ref * ref_from_world);
   }
   result.rig = Rig(std::move(cameras));
+  result.world_from_board.assign(obs.NumFrames(), std::nullopt);
+  for (size_t i = 0; i < p.frames.size(); ++i)
+    result.world_from_board[p.frame_of[i]] = ref_from_world.Inverse() * FromPose(p.frames[i]);
   // Residuals per corner from mrcal's measurement vector (weighted q - q_observed).
   const int per_obs = obs.board.NumCorners();
   for (size_t i = 0; i < p.observations.size(); ++i) {
@@ -241,7 +266,12 @@ CalibrationResult Calibrate(const BoardObservations& obs, const CalibrationOptio
     const Eigen::Matrix3d R = (cam_from_ref * FromPose(p.frames[o.iframe])).R();
     tilts_deg[c].push_back(std::acos(std::min(1.0, std::abs(R(2, 2)))) * 180 / M_PI);
   }
-  calibration_internal::FillDiagnostics(obs, usable, tilts_deg, &result);
+  if (diagnostics.uncertainty)
+    result.uncertainty = calibration_internal::ComputeProjectionUncertainty(
+        p, obs.board, diagnostics.uncertainty_distance_m, diagnostics.uncertainty_grid);
+  else
+    result.uncertainty.skipped = "not requested (diagnostics: {uncertainty: false})";
+  calibration_internal::FillDiagnostics(obs, usable, tilts_deg, diagnostics, &result);
   return result;
 }
 

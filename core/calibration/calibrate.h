@@ -9,10 +9,12 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/calibration/board.h"
+#include "core/calibration/uncertainty.h"
 #include "core/camera.h"
 #include "core/options.h"
 
@@ -31,6 +33,18 @@ struct CalibrationOptions {
 
   void Check() const;
   static const OptionFields<CalibrationOptions>& Fields();
+};
+
+// What the diagnostics compute beyond the residuals (the `diagnostics` section
+// of the calibrate config).
+struct DiagnosticsOptions {
+  bool uncertainty = true;              // mrcal's projection uncertainty (uncertainty.h)
+  double uncertainty_distance_m = 0;    // working distance, metres; 0 = median camera-to-board distance
+  int uncertainty_grid = 32;            // grid points along the image width (rows: the same spacing)
+  double uncertainty_warning_px = 1.0;  // warn when a camera's worst 1-sigma uncertainty exceeds this
+
+  void Check() const;
+  static const OptionFields<DiagnosticsOptions>& Fields();
 };
 
 // One camera's fit.
@@ -60,16 +74,23 @@ struct CalibrationResult {
   int outliers = 0;                 // total outlier corners
   int frames_used = 0;              // frames with at least one usable view
   std::vector<double> board_warp;   // mrcal's calobject_warp (x2, y2), metres; empty if not solved
+  // The solved board pose per frame of the observations, in the world frame
+  // (nullopt: the frame was not used).
+  std::vector<std::optional<RigidTransform>> world_from_board;
   std::vector<CornerResidual> residuals;
   std::vector<std::string> warnings;  // plain-language findings with advice
   // Spanning tree of the seed: (parent, child, co-visible frames) per edge.
   std::vector<std::array<int, 3>> tree;
+  // mrcal's projection uncertainty at the working distance (skipped says why
+  // not, e.g. DiagnosticsOptions::uncertainty = false).
+  ProjectionUncertainty uncertainty;
 };
 
 // Throws hb::Error for: a camera with fewer than min_views usable views (naming
 // it), cameras that never see the board together with the others (naming
 // them), a seed that cannot be computed, or mrcal failing.
 CalibrationResult Calibrate(const BoardObservations& observations,
-                            const CalibrationOptions& options);
+                            const CalibrationOptions& options,
+                            const DiagnosticsOptions& diagnostics = DiagnosticsOptions());
 
 }  // namespace hb

@@ -58,18 +58,43 @@ void CheckCamera(const CalibrationCamera& c, bool from_corners, const std::strin
 CalibrationConfig ParseCalibrationConfig(const ConfigNode& root, const std::string& base_dir) {
   if (!root.IsMap()) HB_THROW(root.Where(), ": a calibration config must be a map");
   CalibrationConfig config;
-  const std::set<std::string> known = {"board", "cameras", "corners", "detection", "solve"};
+  const std::set<std::string> known = {"board", "cameras", "corners", "detection", "solve",
+                                       "diagnostics"};
   for (const ConfigNode::Entry& e : root.entries())
     if (!known.count(e.key))
       ThrowUnknownKey(e.key_mark.ToString(), "calibration config", e.key,
                       std::vector<std::string>(known.begin(), known.end()));
-  if (const ConfigNode* n = root.Find("board")) BoardOptions::Fields().Apply(*n, &config.board);
+  if (const ConfigNode* n = root.Find("board")) {
+    if (n->IsMap() && n->Find("anipose_toml")) {
+      // board: {anipose_toml: config.toml, anipose_unit_m: 0.001}
+      double unit_m = 0.001;
+      for (const ConfigNode::Entry& e : n->entries()) {
+        if (e.key == "anipose_unit_m") {
+          unit_m = ParseDouble(e.value, "board.anipose_unit_m");
+          if (!(unit_m > 0))
+            HB_THROW(e.value.Where(), ": board.anipose_unit_m = ", FormatDouble(unit_m),
+                     ": must be > 0 (the unit of anipose's lengths in metres; 0.001 = mm)");
+        } else if (e.key != "anipose_toml") {
+          ThrowUnknownKey(e.key_mark.ToString(), "board (with anipose_toml)", e.key,
+                          {"anipose_toml", "anipose_unit_m"});
+        }
+      }
+      const ConfigNode& file = *n->Find("anipose_toml");
+      config.board =
+          ReadAniposeBoard(Resolve(base_dir, ParseString(file, "board.anipose_toml")), unit_m);
+    } else {
+      BoardOptions::Fields().Apply(*n, &config.board);
+    }
+  }
   config.board.Check();
   if (const ConfigNode* n = root.Find("corners")) config.corners = Resolve(base_dir, ParseString(*n, "corners"));
   if (const ConfigNode* n = root.Find("detection")) DetectionOptionFields().Apply(*n, &config.detection);
   DetectionOptionFields().Check(config.detection);
   if (const ConfigNode* n = root.Find("solve")) CalibrationOptions::Fields().Apply(*n, &config.solve);
   config.solve.Check();
+  if (const ConfigNode* n = root.Find("diagnostics"))
+    DiagnosticsOptions::Fields().Apply(*n, &config.diagnostics);
+  config.diagnostics.Check();
   const ConfigNode* cams = root.Find("cameras");
   if (!cams || !cams->IsSequence() || cams->items().empty())
     HB_THROW(root.Where(), ": 'cameras' must be a list of cameras ({name, video | images})");

@@ -12,6 +12,7 @@
 //   corners: corners.vnl          # or detected corners (then per camera glob, image_size)
 //   detection: {every_nth_frame: 1, min_corners: 8, progress: true}
 //   solve: {lens_model: OPENCV8, world: camera, world_camera: cam0, ...}
+//   diagnostics: {uncertainty: true, uncertainty_distance_m: 0, ...}
 //
 // Relative paths are relative to the config file's folder.
 
@@ -40,6 +41,7 @@ struct CalibrationConfig {
   std::string corners;             // corners.vnl; "" = detect in the recordings
   DetectionOptions detection;
   CalibrationOptions solve;
+  DiagnosticsOptions diagnostics;
 };
 
 // `base_dir` resolves relative paths. Throws hb::Error naming file:line and the

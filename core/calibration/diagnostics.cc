@@ -14,7 +14,8 @@ namespace calibration_internal {
 
 namespace {
 
-void AddWarnings(const BoardObservations& obs, CalibrationResult* r) {
+void AddWarnings(const BoardObservations& obs, const DiagnosticsOptions& options,
+                 CalibrationResult* r) {
   std::vector<double> rms;
   for (const CameraFit& f : r->cameras) rms.push_back(f.rms_px);
   const double median_rms = MedianInPlace(&rms);
@@ -41,13 +42,40 @@ void AddWarnings(const BoardObservations& obs, CalibrationResult* r) {
                                    " corners are outliers; check the detections (blur, "
                                    "reflections) and the board description."));
   }
-  (void)obs;
+  const ProjectionUncertainty& u = r->uncertainty;
+  if (!u.skipped.empty() || u.cameras.size() != obs.cameras.size()) return;
+  for (size_t c = 0; c < u.cameras.size(); ++c) {
+    const CameraUncertainty& cu = u.cameras[c];
+    if (!(cu.worst_px > options.uncertainty_warning_px)) continue;
+    r->warnings.push_back(StrCat(
+        "camera ", obs.cameras[c], ": its projection uncertainty at the working distance (",
+        FormatDouble(std::round(u.distance_m * 100) / 100), " m) reaches ",
+        FormatDouble(std::round(cu.worst_px * 100) / 100), " px (1-sigma) near ",
+        ImageRegionName(cu.worst_pixel, obs.image_sizes[c].x(), obs.image_sizes[c].y()),
+        " (", FormatDouble(std::round(cu.centre_px * 1000) / 1000),
+        " px at the centre); points seen there will be reprojected that far off by the "
+        "calibration alone. Record more board views at about that distance with the board "
+        "covering that part of the image, tilted 30-45 deg; more views overall shrink it "
+        "everywhere. See the uncertainty heat map."));
+  }
 }
 
 }  // namespace
 
+std::string ImageRegionName(const Eigen::Vector2d& pixel, int width, int height) {
+  const int col = std::clamp(static_cast<int>(3 * pixel.x() / width), 0, 2);
+  const int row = std::clamp(static_cast<int>(3 * pixel.y() / height), 0, 2);
+  static const char* kRows[] = {"top", "middle", "bottom"};
+  static const char* kCols[] = {"left", "centre", "right"};
+  if (row == 1 && col == 1) return "the image centre";
+  if (row == 1) return StrCat("the ", kCols[col], " edge");
+  if (col == 1) return StrCat("the ", kRows[row], " edge");
+  return StrCat("the ", kRows[row], "-", kCols[col], " corner");
+}
+
 void FillDiagnostics(const BoardObservations& obs, const std::vector<std::vector<bool>>& usable,
-                     const std::vector<std::vector<double>>& tilts_deg, CalibrationResult* r) {
+                     const std::vector<std::vector<double>>& tilts_deg,
+                     const DiagnosticsOptions& options, CalibrationResult* r) {
   const int C = obs.NumCameras();
   r->cameras.assign(C, CameraFit());
   std::vector<double> sum2(C, 0.0);
@@ -77,7 +105,7 @@ void FillDiagnostics(const BoardObservations& obs, const std::vector<std::vector
       f.tilt_range_deg = *hi - *lo;
     }
   }
-  AddWarnings(obs, r);
+  AddWarnings(obs, options, r);
 }
 
 }  // namespace calibration_internal
@@ -111,6 +139,28 @@ std::string CalibrationReportMarkdown(const BoardObservations& obs, const Calibr
                   f.name.c_str(), f.views, f.corners, f.outliers, f.rms_px, f.worst_px,
                   100 * f.coverage, f.tilt_range_deg, in[0], in[1], in[2], in[3]);
     os << buf;
+  }
+  os << "\n## Projection uncertainty\n\n";
+  const ProjectionUncertainty& u = r.uncertainty;
+  if (!u.computed()) {
+    os << "Not computed: " << u.skipped << ".\n";
+  } else {
+    char text[1024];
+    std::snprintf(text, sizeof(text),
+                  "mrcal's method: the observed corner noise (%.3f px, the standard deviation of "
+                  "the inlier residuals) propagated through the solve (%d state variables) to "
+                  "the projection of a point %.3f m from the camera (the working distance), "
+                  "1-sigma in the worst direction.\n\n",
+                  u.observed_sigma_px, u.num_states, u.distance_m);
+    os << text;
+    os << "| camera | centre px | worst px | worst at (u, v) px |\n|---|---:|---:|---|\n";
+    for (size_t c = 0; c < u.cameras.size(); ++c) {
+      const CameraUncertainty& cu = u.cameras[c];
+      std::snprintf(buf, sizeof(buf), "| %s | %.3f | %.3f | (%.0f, %.0f) |\n",
+                    obs.cameras[c].c_str(), cu.centre_px, cu.worst_px, cu.worst_pixel.x(),
+                    cu.worst_pixel.y());
+      os << buf;
+    }
   }
   os << "\n## Warnings\n\n";
   if (r.warnings.empty()) os << "None.\n";

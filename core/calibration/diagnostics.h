@@ -24,9 +24,13 @@ std::string CalibrationReportMarkdown(const BoardObservations& observations,
                                       const std::vector<std::string>& figures = {});
 
 namespace calibration_internal {
-// Fills result->cameras and result->warnings from result->residuals.
+// Fills result->cameras and result->warnings from result->residuals (and
+// result->uncertainty).
 void FillDiagnostics(const BoardObservations& obs, const std::vector<std::vector<bool>>& usable,
-                     const std::vector<std::vector<double>>& tilts_deg, CalibrationResult* result);
+                     const std::vector<std::vector<double>>& tilts_deg,
+                     const DiagnosticsOptions& options, CalibrationResult* result);
+// "the top-left corner", "the image centre", ... for a pixel of a w x h image.
+std::string ImageRegionName(const Eigen::Vector2d& pixel, int width, int height);
 }  // namespace calibration_internal
 
 }  // namespace hb

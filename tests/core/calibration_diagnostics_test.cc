@@ -37,7 +37,7 @@ TEST(CalibrationDiagnostics, WarningsNameTheCameraAndGiveAdvice) {
       r.residuals.push_back(e);
     }
   const std::vector<std::vector<double>> tilts = {{0, 20, 45}, {5, 30, 50}, {10, 12}};
-  calibration_internal::FillDiagnostics(obs, usable, tilts, &r);
+  calibration_internal::FillDiagnostics(obs, usable, tilts, DiagnosticsOptions(), &r);
   ASSERT_EQ(r.cameras.size(), 3u);
   EXPECT_NEAR(r.cameras[0].rms_px, 0.2, 0.03);
   EXPECT_EQ(r.cameras[2].outliers, 40);

@@ -113,7 +113,7 @@ TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
   EXPECT_NE(log.str().find("RMS reprojection error"), std::string::npos) << log.str();
   for (const std::string f : {"calibration.toml", "calibration.yml", "report.md",
                               "residual_histograms.png", "residual_fields.png", "coverage.png",
-                              "cameramodels/cam0.cameramodel"})
+                              "uncertainty.png", "cameramodels/cam0.cameramodel"})
     EXPECT_TRUE(fs::exists(dir.File("out/" + f))) << f;
   const Rig back = ReadRig(dir.File("out/cameramodels"));
   ASSERT_EQ(back.size(), 4u);
@@ -124,6 +124,134 @@ TEST(CalibrateCommand, WritesTheRigAndAReportFromCornersVnl) {
   const std::string report = ReadFile(dir.File("out/report.md"));
   EXPECT_NE(report.find("| cam3 |"), std::string::npos) << report;
   EXPECT_NE(report.find("residual_fields.png"), std::string::npos) << report;
+  // Projection uncertainty: printed, in the report, and a heat map.
+  ASSERT_TRUE(r.uncertainty.computed()) << r.uncertainty.skipped;
+  EXPECT_NE(log.str().find("projection uncertainty (mrcal's method, 1-sigma)"), std::string::npos)
+      << log.str();
+  EXPECT_NE(report.find("## Projection uncertainty"), std::string::npos) << report;
+  EXPECT_NE(report.find("uncertainty.png"), std::string::npos) << report;
+  for (const CameraUncertainty& u : r.uncertainty.cameras) {
+    EXPECT_GT(u.centre_px, 0);
+    EXPECT_GE(u.worst_px, u.centre_px);
+    EXPECT_EQ(u.grid_px.size(), static_cast<size_t>(u.grid_x * u.grid_y));
+  }
+}
+
+TEST(CalibrateCommand, TheDiagnosticsSectionSetsTheWorkingDistanceAndTheWarning) {
+  TempDir dir;
+  const BoardObservations obs = FlirCorners(60, 4, 0.15);
+  WriteCornersVnl(obs, dir.File("corners.vnl"));
+  WriteFile(dir.File("calib.yaml"),
+            CornersConfig(obs, "diagnostics: {uncertainty_distance_m: 3.5, uncertainty_grid: 8, "
+                               "uncertainty_warning_px: 0.001}\n"));
+  std::ostringstream log;
+  const CalibrationResult r = RunCalibrate(dir.File("calib.yaml"), dir.File("out"), log);
+  ASSERT_TRUE(r.uncertainty.computed());
+  EXPECT_EQ(r.uncertainty.distance_m, 3.5);
+  EXPECT_EQ(r.uncertainty.cameras[0].grid_x, 8);
+  int warned = 0;
+  for (const std::string& w : r.warnings)
+    warned += w.find("projection uncertainty at the working distance (3.5 m)") != std::string::npos &&
+              w.find("Record more board views") != std::string::npos;
+  EXPECT_EQ(warned, 4) << log.str();
+  // Off on request: no figure, the report says why.
+  WriteFile(dir.File("off.yaml"), CornersConfig(obs, "diagnostics: {uncertainty: false}\n"));
+  const CalibrationResult off = RunCalibrate(dir.File("off.yaml"), dir.File("off"), log);
+  EXPECT_FALSE(off.uncertainty.computed());
+  EXPECT_FALSE(fs::exists(dir.File("off/uncertainty.png")));
+  EXPECT_NE(ReadFile(dir.File("off/report.md")).find("Not computed: not requested"), std::string::npos);
+  // A bad value names the file, line and field.
+  WriteFile(dir.File("bad.yaml"), CornersConfig(obs, "diagnostics: {uncertainty_distance_m: -1}\n"));
+  const std::string error = ErrorOf([&] { RunCalibrate(dir.File("bad.yaml"), dir.File("bad"), log); });
+  EXPECT_NE(error.find("uncertainty_distance_m"), std::string::npos) << error;
+}
+
+// anipose's board description (config.toml [calibration]) as the board.
+CalibrationConfig ParseWithAniposeBoard(const TempDir& dir, const std::string& toml,
+                                        const std::string& board_yaml = "{anipose_toml: config.toml}") {
+  WriteFile(dir.File("config.toml"), toml);
+  WriteFile(dir.File("calib.yaml"), "board: " + board_yaml +
+                                        "\ncorners: corners.vnl\ncameras:\n  - {name: a, "
+                                        "image_size: [640, 480]}\n");
+  return ParseCalibrationConfig(LoadYamlFile(dir.File("calib.yaml")), dir.path());
+}
+
+TEST(CalibrateConfig, ReadsAniposeBoardDescriptions) {
+  TempDir dir;
+  // The paper's board as anipose describes it (lengths in mm).
+  const BoardOptions charuco = ParseWithAniposeBoard(dir, R"([project]
+name = "x"
+[calibration]
+board_type = "charuco"
+board_size = [7, 5]
+board_marker_bits = 4
+board_marker_dict_number = 50
+board_marker_length = 80 # mm
+board_square_side_length = 110 # mm
+animal_calibration = false
+fisheye = false
+)").board;
+  EXPECT_EQ(charuco.type, "charuco");
+  EXPECT_EQ(charuco.squares_x, 7);
+  EXPECT_EQ(charuco.squares_y, 5);
+  EXPECT_DOUBLE_EQ(charuco.square_m, 0.110);
+  EXPECT_DOUBLE_EQ(charuco.marker_m, 0.080);
+  EXPECT_EQ(charuco.dictionary, "DICT_4X4_50");
+  // A checkerboard: anipose counts inner corners; lengths in cm by anipose_unit_m.
+  const BoardOptions checker = ParseWithAniposeBoard(dir, R"([calibration]
+board_type = "Checkerboard"
+board_size = [7, 4]
+board_square_side_length = 6.0
+)", "{anipose_toml: config.toml, anipose_unit_m: 0.01}").board;
+  EXPECT_EQ(checker.type, "checkerboard");
+  EXPECT_EQ(checker.squares_x, 8);
+  EXPECT_EQ(checker.squares_y, 5);
+  EXPECT_EQ(checker.CornersX(), 7);
+  EXPECT_DOUBLE_EQ(checker.square_m, 0.06);
+}
+
+TEST(CalibrateConfig, BadAniposeBoardValuesNameTheFileAndField) {
+  TempDir dir;
+  const std::string good_rest =
+      "board_size = [7, 5]\nboard_marker_bits = 4\nboard_marker_dict_number = 50\n"
+      "board_marker_length = 80\nboard_square_side_length = 110\n";
+  auto error = [&](const std::string& toml, const std::string& board_yaml = "{anipose_toml: config.toml}") {
+    return ErrorOf([&] { ParseWithAniposeBoard(dir, toml, board_yaml); });
+  };
+  std::string e = error("[calibration]\nboard_type = \"aruco\"\n" + good_rest);
+  EXPECT_NE(e.find("config.toml:2: [calibration].board_type = \"aruco\""), std::string::npos) << e;
+  EXPECT_NE(e.find("not ArUco grids"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"charuco\"\nboard_size = [7]\n");
+  EXPECT_NE(e.find("config.toml:3: [calibration].board_size: expected [x, y]"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"charuco\"\nboard_size = [7, 5]\nboard_marker_bits = 3\n"
+            "board_marker_dict_number = 50\nboard_marker_length = 80\nboard_square_side_length = 110\n");
+  EXPECT_NE(e.find("[calibration].board_marker_bits = 3, board_marker_dict_number = 50: no OpenCV "
+                   "dictionary DICT_3X3_50"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"charuco\"\nboard_size = [7, 5]\nboard_marker_bits = 4\n"
+            "board_marker_dict_number = 50\nboard_marker_length = 120\nboard_square_side_length = 110\n");
+  EXPECT_NE(e.find("config.toml:6: [calibration].board_marker_length = 120: must be less than "
+                   "board_square_side_length (110)"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"checkerboard\"\nboard_size = [7, 4]\n");
+  EXPECT_NE(e.find("config.toml: [calibration].board_square_side_length: missing"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"checkerboard\"\nboard_size = [7, 4]\n"
+            "board_square_side_length = \"60\"\n");
+  EXPECT_NE(e.find("config.toml:4: [calibration].board_square_side_length: expected a number"),
+            std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"checkerboard\"\nboard_size = [7, 4]\n"
+            "board_square_side_length = -60\n");
+  EXPECT_NE(e.find("board_square_side_length = -60: must be > 0"), std::string::npos) << e;
+  e = error("[calibration\nboard_type = 1\n");
+  EXPECT_NE(e.find("config.toml:1"), std::string::npos) << e;
+  EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"charuco\"\n" + good_rest,
+            "{anipose_toml: config.toml, squares_x: 7}");
+  EXPECT_NE(e.find("calib.yaml:1"), std::string::npos) << e;
+  EXPECT_NE(e.find("squares_x"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"charuco\"\n" + good_rest,
+            "{anipose_toml: config.toml, anipose_unit_m: 0}");
+  EXPECT_NE(e.find("board.anipose_unit_m = 0: must be > 0"), std::string::npos) << e;
+  e = error("", "{anipose_toml: missing.toml}");
+  EXPECT_NE(e.find("missing.toml"), std::string::npos) << e;
 }
 
 TEST(CalibrateCommand, ASplinedModelOnRequest) {

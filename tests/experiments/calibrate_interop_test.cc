@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "core/calibration/calibrate.h"
+#include "core/error.h"
 #include "core/rig_io.h"
 #include "synthetic/calibration_scene.h"
 #include "synthetic/rigs.h"
@@ -74,6 +76,52 @@ TEST(CalibrateInterop, SameCornersGiveTheSameRigAsMrcalCalibrateCameras) {
   const size_t at = output.find("## RMS error: ", output.rfind("final, full optimization"));
   ASSERT_NE(at, std::string::npos) << output;
   EXPECT_NEAR(ours.rms_px, std::atof(output.c_str() + at + 14), 1e-3);
+
+  // Projection uncertainty: mrcal.projection_uncertainty (python3-mrcal) on
+  // the tool's .cameramodel files (they carry the optimization inputs) at the
+  // same pixels and distance as handbench's, on the same optimum.
+  const char* kPython = "/usr/bin/python3";
+  std::string probe;
+  if (hb::testing::RunCommand(StrCat(kPython, " -c 'import mrcal'"), &probe) != 0) {
+    std::cout << "python3-mrcal is not installed: uncertainty not compared\n";
+    return;
+  }
+  ASSERT_TRUE(ours.uncertainty.computed()) << ours.uncertainty.skipped;
+  const double d = ours.uncertainty.distance_m;
+  const std::vector<Eigen::Vector2d> pixels = {
+      {1023.5, 767.5}, {0, 0}, {2047, 1535}, {300, 1200}, {1700, 250}, {1024, 100}};
+  std::ostringstream py;
+  py << "import mrcal, numpy as np\n"
+     << "q = np.array([";
+  for (const Eigen::Vector2d& q : pixels) py << "[" << q.x() << ", " << q.y() << "],";
+  py << "])\n"
+     << "for i in range(" << theirs.size() << "):\n"
+     << "    m = mrcal.cameramodel('" << dir.File("mrcal") << "/camera-%d.cameramodel' % i)\n"
+     << "    p = mrcal.unproject(q, *m.intrinsics(), normalize=True) * " << FormatDouble(d) << "\n"
+     << "    s = mrcal.projection_uncertainty(p, m, what='worstdirection-stdev')\n"
+     << "    print(' '.join('%.12g' % v for v in s))\n";
+  {
+    std::ofstream f(dir.File("uncertainty.py"));
+    f << py.str();
+  }
+  std::string mrcal_out;
+  ASSERT_EQ(hb::testing::RunCommand(StrCat(kPython, " ", dir.File("uncertainty.py")), &mrcal_out), 0)
+      << mrcal_out;
+  std::istringstream in(mrcal_out);
+  double worst_relative = 0;
+  for (size_t c = 0; c < theirs.size(); ++c)
+    for (size_t k = 0; k < pixels.size(); ++k) {
+      double theirs_px = 0;
+      ASSERT_TRUE(in >> theirs_px) << mrcal_out;
+      const double ours_px = ours.uncertainty.WorstDirectionStdevPx(static_cast<int>(c), pixels[k], d);
+      worst_relative = std::max(worst_relative, std::abs(ours_px / theirs_px - 1));
+      EXPECT_NEAR(ours_px / theirs_px, 1.0, 1e-3)
+          << "camera " << c << " pixel (" << pixels[k].transpose() << "): handbench " << ours_px
+          << " px, mrcal " << theirs_px << " px";
+    }
+  std::cout << "projection uncertainty at " << d << " m, " << pixels.size() << " pixels x "
+            << theirs.size() << " cameras: worst relative difference to "
+            << "mrcal.projection_uncertainty " << worst_relative << "\n";
 }
 
 }  // namespace

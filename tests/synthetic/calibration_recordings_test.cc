@@ -38,7 +38,7 @@ TEST(DetectInRecordings, AVideoAndAnImageFolderWithSubsampling) {
   so.spread_m = 0.05;
   so.max_tilt_deg = 10;
   so.seed = 1;  // the board faces each camera in some of frames 0, 2, 4
-  const auto poses = CalibrationBoardPoses(rig.rig, bo.Calibration(), rig.target_in_world, so);
+  const auto poses = CalibrationBoardPoses(rig.rig, bo.board, rig.target_in_world, so);
   const RigidTransform ours_from_opencv(Eigen::Vector3d::Zero(), Eigen::Vector3d(-0.11, -0.11, 0));
   hb::testing::TempDir dir;
   fs::create_directories(dir.File("cam1"));
@@ -58,11 +58,11 @@ TEST(DetectInRecordings, AVideoAndAnImageFolderWithSubsampling) {
   options.every_nth_frame = 2;
   std::ostringstream log;
   const BoardObservations obs = DetectInRecordings(
-      bo.Calibration(), {{"cam0", dir.File("cam0.avi")}, {"cam1", dir.File("cam1")}}, options, &log);
+      bo.board, {{"cam0", dir.File("cam0.avi")}, {"cam1", dir.File("cam1")}}, options, &log);
   EXPECT_EQ(obs.frame_names, (std::vector<std::string>{"000000", "000002", "000004"}));
   EXPECT_EQ(obs.image_sizes[0], Eigen::Vector2i(ro.width, ro.height));
   // Detected wherever the true corners say the camera sees the board.
-  const BoardObservations truth = ProjectBoardViews(rig.rig, bo.Calibration(), poses, so);
+  const BoardObservations truth = ProjectBoardViews(rig.rig, bo.board, poses, so);
   int seen[2] = {0, 0};
   for (int c = 0; c < 2; ++c)
     for (int i = 0; i < 3; ++i) {

@@ -12,6 +12,7 @@
 
 #include "core/calibration/diagnostics.h"
 #include "core/error.h"
+#include "core/random.h"
 #include "synthetic/calibration_scene.h"
 #include "synthetic/charuco.h"
 #include "core/calibration/detect.h"
@@ -106,7 +107,7 @@ TEST(Calibrate, RenderedCharucoImagesRecoverAnEightCameraRing) {
   CharucoBoardOptions bo;
   bo.pixels_per_square = 60;
   const CharucoBoard charuco(bo);
-  const BoardOptions board = bo.Calibration();
+  const BoardOptions board = bo.board;
   CalibrationSceneOptions so;
   so.frames = 40;
   so.spread_m = 0.2;
@@ -115,7 +116,7 @@ TEST(Calibrate, RenderedCharucoImagesRecoverAnEightCameraRing) {
   const std::vector<RigidTransform> poses =
       CalibrationBoardPoses(truth.rig, board, truth.target_in_world, so);
   const RigidTransform ours_from_opencv(Eigen::Vector3d::Zero(),
-                                        Eigen::Vector3d(-bo.square_m, -bo.square_m, 0));
+                                        Eigen::Vector3d(-bo.board.square_m, -bo.board.square_m, 0));
   CharucoRenderOptions render;
   render.supersample = 2;
   render.ray_grid_px = 4;
@@ -192,6 +193,100 @@ TEST(Calibrate, ADisconnectedCameraGraphNamesTheCamerasCutOff) {
   EXPECT_NE(error.find("not connected: camera(s) " + o.cameras[7] + " never see"),
             std::string::npos)
       << error;
+}
+
+}  // namespace
+}  // namespace hb
+
+namespace hb {
+namespace {
+
+// mrcal's projection uncertainty (core/calibration/uncertainty.h) against the
+// spread it predicts: the same true corners re-solved with fresh noise, each
+// solution's projection of one camera-frame point (mapped through the
+// solution's own board poses, mrcal's "mean frames" reference) collected, and
+// the worst-direction standard deviation of those projections compared with
+// the prediction. 3 flir8 cameras, 30 board poses, 0.3 px noise, 60 solves:
+// the sample standard deviation is uncertain by about 1/sqrt(2 * 60) = 9%, so
+// the test allows 30%. Also: the prediction is linear in the noise.
+TEST(Calibrate, ProjectionUncertaintyPredictsTheSpreadOfResolvedCalibrations) {
+  const SyntheticRig full = MakeRig(RigPresetOptions());
+  const Rig rig(std::vector<Camera>(full.rig.cameras().begin(), full.rig.cameras().begin() + 3));
+  CalibrationSceneOptions o;
+  o.frames = 30;
+  o.noise_px = 0;
+  o.seed = 21;
+  const BoardOptions board;
+  const BoardObservations truth =
+      ProjectBoardViews(rig, board, CalibrationBoardPoses(rig, board, full.target_in_world, o), o);
+  CalibrationOptions options;
+  options.outlier_rejection = false;  // the same corners in every solve
+  const double noise_px = 0.3;
+  auto noisy = [&](uint64_t seed, double scale) {
+    BoardObservations obs = truth;
+    Rng rng(seed);
+    for (auto& views : obs.views)
+      for (BoardView& v : views)
+        for (Eigen::Vector3d& q : v.grid)
+          if (q.z() > 0) q.head<2>() += scale * noise_px * Eigen::Vector2d(rng.Normal(), rng.Normal());
+    return obs;
+  };
+  const CalibrationResult base = Calibrate(noisy(1, 1.0), options);
+  ASSERT_TRUE(base.uncertainty.computed()) << base.uncertainty.skipped;
+  EXPECT_NEAR(base.uncertainty.observed_sigma_px, noise_px, 0.1 * noise_px);
+  const double d = base.uncertainty.distance_m;
+  EXPECT_GT(d, 0.5);
+  EXPECT_LT(d, 5.0);
+
+  // Linear in the noise: the same draws scaled by 2 double the prediction.
+  const CalibrationResult twice = Calibrate(noisy(1, 2.0), options);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(twice.uncertainty.cameras[c].centre_px / base.uncertainty.cameras[c].centre_px, 2.0,
+                0.04);
+
+  // Query points: camera 1 (not mrcal's reference) at its centre and towards a corner.
+  const int cam = 1;
+  const std::vector<Eigen::Vector2d> pixels = {{1023.5, 767.5}, {400, 300}};
+  std::vector<Eigen::Vector3d> p_frames_sets[2];
+  std::vector<int> used;
+  for (int f = 0; f < truth.NumFrames(); ++f)
+    if (base.world_from_board[f]) used.push_back(f);
+  // p in camera `cam` of the base solution -> each used board frame (fixed).
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    const Camera& c = base.rig[cam];
+    const Eigen::Vector3d p_world = c.cam_from_world().Inverse() * (c.Unproject(pixels[k]).normalized() * d);
+    for (int f : used) p_frames_sets[k].push_back(base.world_from_board[f]->Inverse() * p_world);
+  }
+  std::vector<std::vector<Eigen::Vector2d>> q(pixels.size());
+  DiagnosticsOptions no_uncertainty;
+  no_uncertainty.uncertainty = false;
+  for (int s = 0; s < 60; ++s) {
+    const CalibrationResult r = Calibrate(noisy(100 + s, 1.0), options, no_uncertainty);
+    ASSERT_EQ(r.outliers, 0);
+    for (size_t k = 0; k < pixels.size(); ++k) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (size_t i = 0; i < used.size(); ++i) {
+        ASSERT_TRUE(r.world_from_board[used[i]]);
+        mean += *r.world_from_board[used[i]] * p_frames_sets[k][i];
+      }
+      q[k].push_back(r.rig[cam].Project(mean / used.size()));
+    }
+  }
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& v : q[k]) mean += v;
+    mean /= q[k].size();
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const Eigen::Vector2d& v : q[k]) cov += (v - mean) * (v - mean).transpose();
+    cov /= q[k].size() - 1;
+    // The prediction for the solve's own noise estimate, scaled to the injected noise.
+    const double predicted = base.uncertainty.WorstDirectionStdevPx(cam, pixels[k], d) * noise_px /
+                             base.uncertainty.observed_sigma_px;
+    const double measured = WorstDirectionStdev(cov);
+    std::cout << "pixel (" << pixels[k].transpose() << ") at " << d << " m: predicted "
+              << predicted << " px, Monte Carlo " << measured << " px (60 solves)\n";
+    EXPECT_NEAR(measured / predicted, 1.0, 0.3);
+  }
 }
 
 }  // namespace

@@ -5,6 +5,9 @@
 #include <Eigen/Geometry>
 #include <opencv2/core/utility.hpp>
 
+#include <cstdint>
+#include <cstdio>
+
 #include "core/error.h"
 #include "synthetic/rigs.h"
 
@@ -29,8 +32,8 @@ Camera PinholeCamera() {
 RigidTransform BoardPose(const CharucoBoard& board, const Eigen::Vector3d& center, double rx,
                          double ry, double rz) {
   const CharucoBoardOptions& o = board.options();
-  const Eigen::Vector3d board_center(o.squares_x * o.square_m / 2, o.squares_y * o.square_m / 2,
-                                     0);
+  const Eigen::Vector3d board_center(o.board.squares_x * o.board.square_m / 2,
+                                     o.board.squares_y * o.board.square_m / 2, 0);
   const Eigen::Matrix3d rotation = (Eigen::AngleAxisd(rz, Eigen::Vector3d::UnitZ()) *
                                     Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()) *
                                     Eigen::AngleAxisd(rx, Eigen::Vector3d::UnitX()))
@@ -43,7 +46,7 @@ TEST(CharucoBoard, TextureMatchesOpenCvBoardFrame) {
   const CharucoBoard board;
   const CharucoBoardOptions& o = board.options();
   EXPECT_EQ(board.corners_in_board().size(), 24u);  // (7-1) x (5-1)
-  const int margin = static_cast<int>(std::lround(o.margin_m * o.pixels_per_square / o.square_m));
+  const int margin = static_cast<int>(std::lround(o.margin_m * o.pixels_per_square / o.board.square_m));
   EXPECT_EQ(board.texture().cols, 7 * 120 + 2 * margin);
   EXPECT_EQ(board.texture().rows, 5 * 120 + 2 * margin);
   // The top-left square is black, the margin white.
@@ -213,14 +216,41 @@ TEST(CharucoRender, DeterministicInSeedAndThreads) {
   EXPECT_NEAR(stddev[0], std::sqrt(2.0) * options.noise_sigma, 0.2);
 }
 
+// FNV-1a of an 8-bit image's pixels, row by row.
+uint64_t Fnv1a(const cv::Mat& image) {
+  uint64_t h = 1469598103934665603ull;
+  for (int r = 0; r < image.rows; ++r)
+    for (int c = 0; c < image.cols * static_cast<int>(image.elemSize()); ++c)
+      h = (h ^ image.ptr<uint8_t>(r)[c]) * 1099511628211ull;
+  return h;
+}
+
+// The texture and a rendered view are bit-identical to those of the renderer
+// before the board description was shared with core/calibration (BoardOptions
+// inside CharucoBoardOptions, 2026-12-22): the checksums were printed by this
+// test on the code before the change, on this machine (x86-64, OpenCV 4.6).
+TEST(CharucoRender, BitIdenticalToTheRecordedRender) {
+  const CharucoBoard board;
+  CharucoRenderOptions options;
+  options.seed = 3;
+  const cv::Mat image =
+      board.Render(DistortedCamera(), BoardPose(board, {0.05, -0.02, 1.2}, 0.4, -0.3, 0.1), options)
+          .image;
+  std::printf("texture %dx%d fnv1a %llu, render fnv1a %llu\n", board.texture().cols,
+              board.texture().rows, static_cast<unsigned long long>(Fnv1a(board.texture())),
+              static_cast<unsigned long long>(Fnv1a(image)));
+  EXPECT_EQ(Fnv1a(board.texture()), 8060776411891663824ull);
+  EXPECT_EQ(Fnv1a(image), 13536061473436989601ull);
+}
+
 TEST(CharucoBoardOptions, RejectsMarkerLargerThanSquare) {
   CharucoBoardOptions options;
-  options.marker_m = 0.12;
+  options.board.marker_m = 0.12;
   try {
     CharucoBoard board(options);
     FAIL() << "expected hb::Error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("CharucoBoardOptions::marker_m = 0.12. Violated "
+    EXPECT_NE(std::string(e.what()).find("BoardOptions::marker_m = 0.12. Violated "
                                          "constraint: marker_m < square_m"),
               std::string::npos)
         << e.what();
@@ -229,7 +259,7 @@ TEST(CharucoBoardOptions, RejectsMarkerLargerThanSquare) {
 
 TEST(CharucoBoardOptions, RejectsUnknownDictionary) {
   CharucoBoardOptions options;
-  options.dictionary = "DICT_4X4_5O";
+  options.board.dictionary = "DICT_4X4_5O";
   try {
     CharucoBoard board(options);
     FAIL() << "expected hb::Error";
