@@ -126,7 +126,9 @@ Figure CoverageFigure(const BoardObservations& obs, const CalibrationResult& r) 
 }
 
 // Per camera, the 1-sigma projection uncertainty at the working distance over
-// the image (one colour scale for all cameras, shown by the last panel).
+// the image: one colour scale for all cameras (the last panel) from 0 to the
+// largest value, clamped at 3 px (mrcal-show-projection-uncertainty's default
+// --cbmax) so that a few extrapolated image corners do not darken the rest.
 Figure UncertaintyFigure(const BoardObservations& obs, const CalibrationResult& r) {
   const ProjectionUncertainty& u = r.uncertainty;
   char title[160];
@@ -136,7 +138,7 @@ Figure UncertaintyFigure(const BoardObservations& obs, const CalibrationResult& 
   Figure fig = PerCameraFigure(title, obs.NumCameras() + 1);
   double top = 0;
   for (const CameraUncertainty& c : u.cameras) top = std::max(top, c.worst_px);
-  top = top > 0 ? top : 1;
+  top = top > 0 ? std::min(top, 3.0) : 1;
   for (int c = 0; c < obs.NumCameras(); ++c) {
     const CameraUncertainty& cu = u.cameras[c];
     Panel p = ImagePanel(obs, c, obs.cameras[c]);
@@ -164,7 +166,7 @@ Figure UncertaintyFigure(const BoardObservations& obs, const CalibrationResult& 
     fig.panels.push_back(std::move(p));
   }
   Panel scale;
-  scale.title = "colour scale";
+  scale.title = "colour scale (yellow: this or more)";
   scale.x_axis = {"", 0.0, 1.0, 1.0};
   scale.y_axis = {"1-sigma (px)", 0.0, top, std::nullopt};
   scale.legend = "none";

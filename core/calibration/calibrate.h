@@ -40,7 +40,7 @@ struct CalibrationOptions {
 struct DiagnosticsOptions {
   bool uncertainty = true;              // mrcal's projection uncertainty (uncertainty.h)
   double uncertainty_distance_m = 0;    // working distance, metres; 0 = median camera-to-board distance
-  int uncertainty_grid = 32;            // grid points along the image width (rows: the same spacing)
+  int uncertainty_grid = 60;            // grid points along the image width (rows: the same spacing; mrcal's default)
   double uncertainty_warning_px = 1.0;  // warn when a camera's worst 1-sigma uncertainty exceeds this
 
   void Check() const;

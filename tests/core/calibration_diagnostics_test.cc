@@ -52,5 +52,46 @@ TEST(CalibrationDiagnostics, WarningsNameTheCameraAndGiveAdvice) {
   for (const std::string& w : r.warnings) EXPECT_GT(w.size(), 80u) << "advice missing: " << w;
 }
 
+TEST(CalibrationDiagnostics, ALargeProjectionUncertaintyIsAWarningWithAdvice) {
+  BoardObservations obs;
+  obs.cameras = {"sharp", "vague"};
+  obs.image_sizes.assign(2, Eigen::Vector2i(1000, 800));
+  const std::vector<std::vector<bool>> usable(2, std::vector<bool>(10, true));
+  CalibrationResult r;
+  r.uncertainty.distance_m = 2.5;
+  for (int c = 0; c < 2; ++c) {
+    CameraUncertainty u;
+    u.centre_px = 0.05;
+    u.worst_px = c == 0 ? 0.4 : 1.7;
+    u.worst_pixel = Eigen::Vector2d(990, 10);
+    r.uncertainty.cameras.push_back(u);
+  }
+  const std::vector<std::vector<double>> tilts = {{0, 40}, {0, 40}};
+  DiagnosticsOptions options;  // warning above 1 px
+  calibration_internal::FillDiagnostics(obs, usable, tilts, options, &r);
+  EXPECT_EQ(CountWith(r.warnings, "camera sharp", "projection uncertainty"), 0);
+  ASSERT_EQ(CountWith(r.warnings, "camera vague", "projection uncertainty"), 1);
+  EXPECT_EQ(CountWith(r.warnings, "reaches 1.7 px", "near the top-right corner"), 1) << r.warnings[0];
+  EXPECT_EQ(CountWith(r.warnings, "(2.5 m)", "Record more board views"), 1);
+  options.uncertainty_warning_px = 0.3;
+  r.warnings.clear();
+  calibration_internal::FillDiagnostics(obs, usable, tilts, options, &r);
+  EXPECT_EQ(CountWith(r.warnings, "camera sharp", "projection uncertainty"), 1);
+  // Skipped: no warning.
+  r.uncertainty.skipped = "not requested";
+  r.warnings.clear();
+  calibration_internal::FillDiagnostics(obs, usable, tilts, options, &r);
+  EXPECT_EQ(CountWith(r.warnings, "projection uncertainty", ""), 0);
+}
+
+TEST(CalibrationDiagnostics, ImageRegionNames) {
+  using calibration_internal::ImageRegionName;
+  EXPECT_EQ(ImageRegionName({500, 400}, 1000, 800), "the image centre");
+  EXPECT_EQ(ImageRegionName({0, 0}, 1000, 800), "the top-left corner");
+  EXPECT_EQ(ImageRegionName({999, 799}, 1000, 800), "the bottom-right corner");
+  EXPECT_EQ(ImageRegionName({500, 10}, 1000, 800), "the top edge");
+  EXPECT_EQ(ImageRegionName({10, 400}, 1000, 800), "the left edge");
+}
+
 }  // namespace
 }  // namespace hb

@@ -105,6 +105,48 @@ TEST(Plot, PngDecodesWithTheCurveWhereItShouldBe) {
   EXPECT_EQ(margin[2], margin[0]);
 }
 
+TEST(Plot, HeatMapPaintsEachNodeWithItsViridisColour) {
+  testing::TempDir dir;
+  Figure f;
+  f.width_px = 400;
+  f.height_px = 400;
+  Panel p;
+  p.x_axis = {"u", 0.0, 10.0, std::nullopt};
+  p.y_axis = {"v", 0.0, 4.0, std::nullopt};
+  p.legend = "none";
+  HeatMap& h = p.heat_map;
+  h.nx = 3;
+  h.ny = 2;
+  h.x_max = 10;
+  h.y_max = 4;
+  h.values = {0, 1, 2, 3, 4, std::nan("")};  // row 0 at y = 0
+  h.v_max = 4;
+  f.panels.push_back(p);
+  WriteFigure(f, dir.File("heat"));
+  int w = 0, hh = 0;
+  const std::vector<unsigned char> rgb = ReadPngRgb(dir.File("heat.png"), &w, &hh);
+  const PanelLayout L = LayoutFigure(f).at(0);
+  auto expect_colour = [&](double x, double y, double v) {
+    const Color c = ViridisColor(v / 4);
+    const unsigned char* px = Pixel(rgb, w, L.PixelX(x), L.PixelY(y));
+    EXPECT_NEAR(px[0], 255 * c.r, 2) << x << "," << y;
+    EXPECT_NEAR(px[1], 255 * c.g, 2) << x << "," << y;
+    EXPECT_NEAR(px[2], 255 * c.b, 2) << x << "," << y;
+  };
+  expect_colour(1, 1, 0);    // node (0, 0): dark blue
+  expect_colour(5.5, 0.6, 1);
+  expect_colour(9, 1, 2);
+  expect_colour(1, 3, 3);
+  expect_colour(5.5, 3.4, 4);  // yellow
+  const unsigned char* nan_cell = Pixel(rgb, w, L.PixelX(8.7), L.PixelY(3.25));
+  EXPECT_EQ(nan_cell[0], 255) << "a non-finite value is not painted";
+  EXPECT_NEAR(ViridisColor(1).r, 0.993, 1e-9);
+  EXPECT_NEAR(ViridisColor(-5).b, ViridisColor(0).b, 1e-12) << "clamped";
+  // A wrong number of values is an error naming the panel.
+  f.panels[0].heat_map.values.pop_back();
+  EXPECT_THAT(testing::ErrorOf([&] { f.Check(); }), HasSubstr("heat map of 3x2 nodes"));
+}
+
 TEST(Plot, SvgIsWellFormedAndCarriesTheLabels) {
   testing::TempDir dir;
   WriteFigureSvg(LineFigure(), dir.File("fig.svg"));
