@@ -347,6 +347,8 @@ BoardOptions ReadAniposeBoard(const std::string& path, double unit_m) {
   for (size_t k = 0; k < 2; ++k) {
     const auto* i = xy->get(k)->as_integer();
     if (!i) HB_THROW(where("board_size"), "[", k, "]: expected an integer, got a ", TypeName(*xy->get(k)));
+    if (i->get() > 1000)
+      HB_THROW(where("board_size"), "[", k, "] = ", i->get(), ": at most 1000");
     counts[k] = static_cast<int>(i->get());
   }
   // anipose: squares for charuco, inner corners for a checkerboard.

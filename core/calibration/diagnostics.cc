@@ -53,8 +53,8 @@ void AddWarnings(const BoardObservations& obs, const DiagnosticsOptions& options
         FormatDouble(std::round(cu.worst_px * 100) / 100), " px (1-sigma) near ",
         ImageRegionName(cu.worst_pixel, obs.image_sizes[c].x(), obs.image_sizes[c].y()),
         " (", FormatDouble(std::round(cu.centre_px * 1000) / 1000),
-        " px at the centre); points seen there will be reprojected that far off by the "
-        "calibration alone. Record more board views at about that distance with the board "
+        " px at the centre): from the calibration alone, a point seen there projects that "
+        "uncertainly. Record more board views at about that distance with the board "
         "covering that part of the image, tilted 30-45 deg; more views overall shrink it "
         "everywhere. See the uncertainty heat map."));
   }

@@ -240,6 +240,8 @@ TEST(CalibrateConfig, BadAniposeBoardValuesNameTheFileAndField) {
   e = error("[calibration]\nboard_type = \"checkerboard\"\nboard_size = [7, 4]\n"
             "board_square_side_length = -60\n");
   EXPECT_NE(e.find("board_square_side_length = -60: must be > 0"), std::string::npos) << e;
+  e = error("[calibration]\nboard_type = \"checkerboard\"\nboard_size = [7, 40000000000]\n");
+  EXPECT_NE(e.find("[calibration].board_size[1] = 40000000000: at most 1000"), std::string::npos) << e;
   e = error("[calibration\nboard_type = 1\n");
   EXPECT_NE(e.find("config.toml:1"), std::string::npos) << e;
   EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
