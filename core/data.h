@@ -124,7 +124,14 @@ struct Trial {
   // trials, recordings without data.videos). Frame t of each video is frame t
   // of the observations. Only reports read them (overlays on the real
   // frames); a path may no longer exist when the files were moved since.
+  // A path may also name a folder of images, one per frame in name order.
   std::vector<std::string> video_paths;
+  // Recordings with videos: the frame count of the longest video as its
+  // container reports it (the detectors that read the videos, `onnx`, fail
+  // naming the file and frame when one ends early); 0 = unknown (no videos,
+  // or a trial read back from a results file). Synthetic trials: 0 (their
+  // frames are the ground truth's).
+  int num_frames = 0;
 };
 
 // Why a frame (or point) of a reconstruction has the value it has.

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/data.h"
@@ -18,12 +19,23 @@ namespace hb {
 class KinematicModel;  // core/kinematics.h
 
 // What a detector gets. Synthetic error models read the ground truth (they
-// turn true projections into detections); real detectors read files.
+// turn true projections into detections); real detectors read files: the
+// trial's directory, its videos, and files named in their options.
 struct DetectorInput {
   const Rig* rig = nullptr;
   const KeypointSet* keypoints = nullptr;
   const GroundTruth* ground_truth = nullptr;  // synthetic data only
-  std::string source_path;                    // recordings: detections or video
+  std::string trial_id;
+  std::string source_path;  // recordings: the trial directory
+  // The directory of the experiment file ("" for an experiment given as a
+  // string): where files named in a detector's options (model weights)
+  // are looked for first when relative.
+  std::string config_dir;
+  // Recordings: per rig camera, in rig order, a video file or a folder of
+  // images (Trial::video_paths); empty when the trial has none.
+  std::vector<std::string> video_paths;
+  // Frames of the trial: the ground truth's (synthetic), the videos'
+  // (recordings with data.videos: Trial::num_frames), 0 = unknown.
   int num_frames = 0;
   double fps_hz = 30;
   uint64_t seed = 0;  // derived from (experiment seed, task id)
@@ -43,6 +55,21 @@ class Detector {
     (void)notes;
     return Detect(input);
   }
+  // The files the detector reads for `input` besides the trial's videos
+  // (model weights, detection files or directories), absolute or relative to
+  // the working directory. The runner hashes their contents into the
+  // detections' key (experiments/experiment.h TaskSpec::detections_config),
+  // so that editing one reruns the detection. Called before the trial is
+  // loaded: `input` has the rig (recordings; nullptr otherwise), keypoints,
+  // trial_id, source_path and config_dir, nothing else. A path that does not
+  // exist is allowed here (Detect reports it). Default: none.
+  virtual std::vector<std::string> ResourcePaths(const DetectorInput& input) const {
+    (void)input;
+    return {};
+  }
+  // Whether ResourcePaths can return anything (lets the runner skip loading
+  // a rig for detectors that read no files).
+  virtual bool ReadsFiles() const { return false; }
 };
 
 // What a method gets: never ground truth.

@@ -11,6 +11,10 @@ void StableHasher::AddByte(uint8_t byte) {
   hash_ *= 0x100000001b3ull;  // FNV prime
 }
 
+void StableHasher::AddRaw(const char* data, size_t size) {
+  for (size_t i = 0; i < size; ++i) AddByte(static_cast<uint8_t>(data[i]));
+}
+
 void StableHasher::AddU64(uint64_t value) {
   // Least significant byte first, whatever the machine's byte order.
   for (int i = 0; i < 8; ++i) AddByte(static_cast<uint8_t>(value >> (8 * i)));

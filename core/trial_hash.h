@@ -32,6 +32,8 @@ class StableHasher {
   void AddDoubles(const std::vector<double>& values);
   void AddStrings(const std::vector<std::string>& texts);
   void AddBytes(const std::vector<uint8_t>& bytes);
+  // The bytes themselves, without a length (a file's contents after its size).
+  void AddRaw(const char* data, size_t size);
   uint64_t value() const { return hash_; }
 
  private:

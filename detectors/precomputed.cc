@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/text_file.h"
+#include "detectors/detections_h5.h"
 #include "detectors/person_selection.h"
 
 namespace hb {
@@ -41,7 +42,8 @@ struct CameraFrames {
 constexpr long long kMaxFrames = 10000000;
 
 const std::vector<std::string>& Formats() {
-  static const std::vector<std::string> f = {"openpose_json", "mmpose_json", "csv"};
+  static const std::vector<std::string> f = {"openpose_json", "mmpose_json", "csv",
+                                             "handbench_h5"};
   return f;
 }
 
@@ -486,7 +488,11 @@ const OptionFields<PrecomputedOptions>& PrecomputedOptions::Fields() {
            .Add("min_confidence", &PrecomputedOptions::min_confidence, "",
                 "detections below this confidence become missing", Rule::UnitInterval())
            .Add("clip_scores", &PrecomputedOptions::clip_scores, "",
-                "mmpose_json: clip scores above 1 to 1 (false: an error)");
+                "mmpose_json: clip scores above 1 to 1 (false: an error)")
+           .Add("h5_trial", &PrecomputedOptions::h5_trial, "",
+                "handbench_h5: the trial id in the file (\"\" = the trial's own id)")
+           .Add("h5_detector", &PrecomputedOptions::h5_detector, "",
+                "handbench_h5: the detector label in the file (\"\" = the trial's only one)");
   return *f;
 }
 
@@ -495,6 +501,10 @@ void PrecomputedOptions::Check() const {
   if (!layout.empty() && !Layouts().count(layout))
     HB_THROW("PrecomputedOptions::layout = '", layout, "'. Violated constraint: layout in {",
              Join(PrecomputedLayoutNames(), ", "), "} or \"\"");
+  if (format == "handbench_h5" && path.find("{camera}") != std::string::npos)
+    HB_THROW("PrecomputedOptions::path = '", path,
+             "'. Violated constraint: format handbench_h5 reads one file for all cameras (no "
+             "{camera})");
   const std::set<std::string> unique(file_keypoints.begin(), file_keypoints.end());
   if (unique.size() != file_keypoints.size())
     HB_THROW(
@@ -649,6 +659,20 @@ std::vector<std::string> ReportNotes(const PrecomputedDetections& d, const std::
 
 }  // namespace
 
+std::vector<std::string> PrecomputedDetector::ResourcePaths(const DetectorInput& input) const {
+  std::vector<std::string> out;
+  const bool per_camera = options_.path.find("{camera}") != std::string::npos;
+  if (!input.rig || !per_camera) {
+    if (!per_camera) out.push_back(ResolvePath(options_.path, "", input.source_path));
+    return out;
+  }
+  for (size_t c = 0; c < input.rig->size(); ++c) {
+    const std::string p = ResolvePath(options_.path, (*input.rig)[c].name(), input.source_path);
+    if (std::find(out.begin(), out.end(), p) == out.end()) out.push_back(p);
+  }
+  return out;
+}
+
 Observations2D PrecomputedDetector::Detect(const DetectorInput& input) const {
   return DetectWithDetails(input).observations;
 }
@@ -660,9 +684,64 @@ Observations2D PrecomputedDetector::DetectWithNotes(const DetectorInput& input,
   return std::move(d.observations);
 }
 
+namespace {
+
+// handbench_h5: the stored detections exactly as written (one person per
+// view), cameras by name, keypoints by name (the file's own names unless
+// file_keypoints or layout say otherwise).
+PrecomputedDetections ReadHandbenchH5(const PrecomputedOptions& options, const DetectorInput& input) {
+  const Rig& rig = *input.rig;
+  const KeypointSet& set = *input.keypoints;
+  const std::string file = ResolvePath(options.path, "", input.source_path);
+  const std::string trial = options.h5_trial.empty() ? input.trial_id : options.h5_trial;
+  const StoredDetections stored = ReadDetections(file, trial, options.h5_detector);
+  const std::string where = StrCat(file, ": /trials/", trial, "/", stored.detector);
+  PrecomputedOptions o = options;
+  if (o.file_keypoints.empty() && o.layout.empty()) o.file_keypoints = stored.observations.keypoints().names();
+  std::vector<std::string> file_names;
+  std::string layout_name;
+  const std::vector<int> file_index = MapKeypoints(o, set, &file_names, &layout_name);
+  if (file_names.size() != static_cast<size_t>(stored.observations.num_keypoints()))
+    HB_THROW(where, ": ", stored.observations.num_keypoints(), " keypoints stored, but the ",
+             layout_name, " has ", file_names.size());
+  std::vector<int> from(rig.size(), -1);
+  for (size_t c = 0; c < rig.size(); ++c) {
+    const auto it = std::find(stored.cameras.begin(), stored.cameras.end(), rig[c].name());
+    if (it == stored.cameras.end())
+      HB_THROW(where, ": no camera '", rig[c].name(), "' (stored cameras: ",
+               Join(stored.cameras, ", "), ")");
+    from[c] = static_cast<int>(it - stored.cameras.begin());
+  }
+  const int T = stored.observations.num_frames();
+  if (input.num_frames > 0 && T != input.num_frames)
+    HB_THROW(where, ": ", T, " frames stored, but the trial has ", input.num_frames);
+  PrecomputedDetections out;
+  out.observations = Observations2D(T, static_cast<int>(rig.size()), set, input.fps_hz);
+  for (int t = 0; t < T; ++t)
+    for (size_t c = 0; c < rig.size(); ++c)
+      for (int j = 0; j < set.size(); ++j) {
+        if (file_index[j] < 0) continue;
+        const Detection2D& d = stored.observations.at(t, from[c], file_index[j]);
+        if (d.IsMissing() || d.confidence < options.min_confidence) continue;
+        if (d.confidence > 1)
+          HB_THROW(where, ": frame ", t, " camera ", rig[c].name(), " keypoint ",
+                   file_names[file_index[j]], ": confidence ", d.confidence, " is above 1");
+        out.observations.Set(t, static_cast<int>(c), j, d.u, d.v, d.confidence);
+      }
+  for (size_t c = 0; c < rig.size(); ++c)
+    out.cameras.push_back({rig[c].name(), file, 0, T - 1, T, 0});
+  out.notes.push_back(StrCat("handbench_h5: ", where, ", ", T, " frames"));
+  return out;
+}
+
+}  // namespace
+
 PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput& input) const {
   if (!input.rig || input.rig->empty()) HB_THROW("precomputed: the trial has no rig");
   if (!input.keypoints) HB_THROW("precomputed: the trial has no keypoint set");
+  if (options_.format == "handbench_h5")
+    return ReadingInput(StrCat("precomputed: handbench_h5 detections ", options_.path),
+                        [&] { return ReadHandbenchH5(options_, input); });
   const Rig& rig = *input.rig;
   const KeypointSet& set = *input.keypoints;
   const size_t C = rig.size();

@@ -16,6 +16,9 @@
 //   order) or a directory of per-frame files (ids from the names, as for
 //   OpenPose), each a list of instances (or {"instances": [...]}). An
 //   instance has "keypoints" [[x, y], ...] and "keypoint_scores" [s, ...].
+// - handbench_h5: a detections file written by `handbench detect`
+//   (detectors/detections_h5.h; docs/hdf5_schema.md "Detections files"), read
+//   exactly as stored: cameras and keypoints by name, one person per view.
 // - csv: one file with the header frame,camera,keypoint,u,v,confidence (any
 //   column order; frame 0-based; keypoint by name; empty or nan u/v =
 //   missing). Single person.
@@ -35,7 +38,7 @@
 namespace hb {
 
 struct PrecomputedOptions {
-  std::string format = "openpose_json";  // openpose_json, mmpose_json, csv
+  std::string format = "openpose_json";  // openpose_json, mmpose_json, csv, handbench_h5
   // Where the detections are, `{camera}` replaced by each camera's name;
   // relative to the trial directory.
   std::string path = "{camera}";
@@ -63,6 +66,10 @@ struct PrecomputedOptions {
   // mmpose_json: scores above 1 (RTMPose's SimCC scores can be) are clipped
   // to 1; with false they are an error.
   bool clip_scores = true;
+  // handbench_h5: which (trial, detector) of the detections file to read
+  // ("" = the trial's own id; "" = the trial's only detector).
+  std::string h5_trial;
+  std::string h5_detector;
 
   void Check() const;
   static const OptionFields<PrecomputedOptions>& Fields();
@@ -106,6 +113,10 @@ class PrecomputedDetector : public Detector {
   // DetectWithDetails' observations and notes.
   Observations2D DetectWithNotes(const DetectorInput& input,
                                  std::vector<std::string>* notes) const override;
+  // The file or directory of each rig camera (`path` resolved; each once).
+  // Without a rig, only a `path` without {camera}.
+  std::vector<std::string> ResourcePaths(const DetectorInput& input) const override;
+  bool ReadsFiles() const override { return true; }
 
  private:
   PrecomputedOptions options_;

@@ -13,6 +13,7 @@
 #include "experiments/commands.h"
 #include "experiments/compare_command.h"
 #include "experiments/confidence_fit.h"
+#include "experiments/detect_command.h"
 #include "experiments/detector_stats_commands.h"
 #include "experiments/model_commands.h"
 #include "experiments/reference_doc.h"
@@ -187,6 +188,17 @@ void AddRunCommands(CLI::App& app, Action* action, int* status) {
   synth->add_option("--render-every", render->every_nth_frame, "render every N-th frame")
       ->capture_default_str();
   synth->callback([=] { *action = [=] { SynthCommand(*y_config, *y_out, *render, std::cerr); }; });
+
+  auto d_config = std::make_shared<std::string>();
+  auto d_out = std::make_shared<std::string>();
+  CLI::App* detect = app.add_subcommand(
+      "detect",
+      "Run an experiment's detectors once on its trials and store the detections (HDF5) for "
+      "the precomputed detector (format: handbench_h5)");
+  detect->add_option("CONFIG", *d_config, "experiment YAML")->required();
+  detect->add_option("-o,--out", *d_out, "detections file to write (docs/hdf5_schema.md)")
+      ->required();
+  detect->callback([=] { *action = [=] { DetectCommand(*d_config, *d_out, std::cerr); }; });
 }
 
 void AddCalibrateCommand(CLI::App& app, Action* action) {

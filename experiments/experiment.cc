@@ -12,7 +12,9 @@
 #include "core/error.h"
 #include "core/input_limits.h"
 #include "core/random.h"
+#include "core/resource_hash.h"
 #include "core/text_file.h"
+#include "experiments/recordings_source.h"
 #include "experiments/yaml_config.h"
 #include "synthetic/motions.h"
 #include "results/report.h"  // MetricColumn: compare.metrics
@@ -583,11 +585,44 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
             trial_refs.push_back({subject, task, StrCat(subject, "_", task, "_", k), k});
       }
     }
+    // Detectors that read files (model weights, detection files): the
+    // contents of those files join the detections' key, per trial (the files
+    // of a recording are in its directory; docs/running.md "Resuming").
+    std::vector<std::unique_ptr<Detector>> reader(point.detectors.size());
+    for (size_t i = 0; i < point.detectors.size(); ++i) {
+      auto det = plugins.detectors.Create(point.detectors[i].plugin, point.detectors[i].options);
+      if (det->ReadsFiles()) reader[i] = std::move(det);
+    }
+    const std::string config_dir = ExperimentConfigDir(point);
     for (const TrialRef& ref : trial_refs) {
+      // What ResourcePaths gets: the recording's rig and directory when they
+      // can be read now (an absent recording hashes its paths as missing,
+      // and its tasks fail when they run).
+      std::optional<Rig> rig;
+      std::string trial_dir;
+      bool rig_tried = false;
+      auto resources_hash = [&](const Detector& det) {
+        if (!rig_tried && d.source == "recordings") {
+          rig_tried = true;
+          try {
+            trial_dir = RecordingTrialDir(point, ref.id);
+            rig = LoadRecordingRig(point, ref.id);
+          } catch (const Error&) {
+          }
+        }
+        DetectorInput in;
+        in.rig = rig ? &*rig : nullptr;
+        in.trial_id = ref.id;
+        in.source_path = trial_dir;
+        in.config_dir = config_dir;
+        return ResourceHashHex(det.ResourcePaths(in));
+      };
       const std::string& subject = ref.subject;
       const std::string& task = ref.task;
       const int k = ref.k;
-      for (const PluginEntry& det : point.detectors) {
+      for (size_t di = 0; di < point.detectors.size(); ++di) {
+        const PluginEntry& det = point.detectors[di];
+        const std::string det_resources = reader[di] ? resources_hash(*reader[di]) : "";
         for (const PluginEntry& method : point.methods) {
           TaskSpec t;
           t.sweep_point = static_cast<int>(p);
@@ -618,6 +653,8 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
           dn.Set("name", ConfigNode::Scalar(det.name));
           dn.Set("plugin", ConfigNode::Scalar(det.plugin));
           cfg.Set("detector", dn);
+          // Only for detectors that read files: the other tasks' ids are as before.
+          if (reader[di]) cfg.Set("detector_resources_hash", ConfigNode::Scalar(det_resources));
           t.detections_config = WithoutFinalNewline(cfg.ToYaml());
           ConfigNode mn = method.effective;
           mn.Set("name", ConfigNode::Scalar(method.name));
@@ -638,6 +675,14 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
     if (seen.insert(t.id).second) unique.push_back(std::move(t));
   out.tasks = std::move(unique);
   return out;
+}
+
+std::string ExperimentConfigDir(const ExperimentSpec& point) {
+  if (point.file.empty()) return "";
+  std::error_code ec;
+  const fs::path dir = fs::path(point.file).parent_path();
+  const fs::path absolute = fs::absolute(dir.empty() ? fs::path(".") : dir, ec);
+  return (ec ? dir : absolute).lexically_normal().string();
 }
 
 std::vector<TaskSpec> ShardTasks(const std::vector<TaskSpec>& tasks, int k, int n) {

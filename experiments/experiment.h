@@ -129,6 +129,11 @@ struct TaskSpec {
   // seed, data, model and its hashes, trial) and, with the detector, its
   // detections: built from the same structured config (each is a prefix of
   // effective_config), hashed for the trial-data and detections ids.
+  // detections_config ends, for a detector that reads files (model weights,
+  // detection files: Detector::ResourcePaths), with `detector_resources_hash`,
+  // the content hash of those files (core/resource_hash.h), so that editing
+  // one changes the detections id and the task id, and the runner detects
+  // again.
   std::string trial_data_config;
   std::string detections_config;
   // What seeds the detector's random streams besides (experiment seed, trial):
@@ -147,6 +152,10 @@ struct ExpandedExperiment {
   std::vector<TaskSpec> tasks;  // in a fixed order: point, trial, detector, method
 };
 ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugins);
+
+// The directory of the experiment file, absolute ("" for an experiment
+// parsed from a string): DetectorInput::config_dir.
+std::string ExperimentConfigDir(const ExperimentSpec& point);
 
 // The tasks of shard k of n (k in 1..n): every n-th task, starting at k-1.
 std::vector<TaskSpec> ShardTasks(const std::vector<TaskSpec>& tasks, int k, int n);

@@ -1,5 +1,6 @@
 #include "experiments/plugins.h"
 
+#include "detectors/onnx_detector.h"
 #include "detectors/precomputed.h"
 #include "methods/dlt.h"
 #include "methods/end_to_end.h"
@@ -13,6 +14,7 @@ void RegisterBuiltinDetectors(DetectorRegistry* registry) {
   // Built-in detectors are registered here, one line each.
   RegisterSyntheticErrorDetector(registry);  // preset-aware factory: explicit keys beat the preset
   RegisterPrecomputedDetector(registry);
+  RegisterOnnxDetector(registry);
 }
 
 void RegisterBuiltinMethods(MethodRegistry* registry) {

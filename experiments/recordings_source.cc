@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <opencv2/videoio.hpp>
 
 #include "core/error.h"
 #include "core/rig_io.h"
+#include "detectors/frame_source.h"
 #include "experiments/yaml_config.h"
 
 namespace hb {
@@ -46,16 +46,12 @@ KeypointSet RecordingKeypointSet(const ExperimentSpec& point) {
 }
 
 VideoInfo ProbeVideo(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) HB_THROW(path, ": no such video file");
-  cv::VideoCapture capture(path);
-  if (!capture.isOpened()) HB_THROW(path, ": OpenCV cannot open this video");
+  const std::unique_ptr<FrameSource> source = FrameSource::Open(path);
   VideoInfo info;
-  info.width = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_WIDTH));
-  info.height = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_HEIGHT));
-  info.fps_hz = capture.get(cv::CAP_PROP_FPS);
-  info.num_frames = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
-  if (info.width <= 0 || info.height <= 0) HB_THROW(path, ": the video reports no frame size");
+  info.width = source->width();
+  info.height = source->height();
+  info.fps_hz = source->fps_hz();
+  info.num_frames = source->num_frames();
   return info;
 }
 
@@ -153,6 +149,12 @@ std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const 
   return paths;
 }
 
+Rig LoadRecordingRig(const ExperimentSpec& point, const std::string& trial_id) {
+  std::string rig_path;
+  std::vector<std::string> warnings;
+  return ReadTrialRig(point, RecordingTrialDir(point, trial_id), &rig_path, &warnings);
+}
+
 RecordingTrial LoadRecordingTrial(const ExperimentSpec& point, const std::string& trial_id) {
   RecordingTrial out;
   out.directory = RecordingTrialDir(point, trial_id);
@@ -169,6 +171,15 @@ RecordingTrial LoadRecordingTrial(const ExperimentSpec& point, const std::string
   if (!video_problems.empty() && point.data.video_check == "error")
     HB_THROW(Join(video_problems, "; "),
              " (data.video_check: warn runs anyway and records this as a warning)");
+  // The trial's frames: the longest video's (what a detector that reads the
+  // videos must find in each; one that ends early is its error).
+  for (const std::string& video : out.trial.video_paths) {
+    try {
+      out.trial.num_frames = std::max(out.trial.num_frames, ProbeVideo(video).num_frames);
+    } catch (const Error&) {
+      // Unreadable under video_check: off; the detector that reads it says so.
+    }
+  }
   out.warnings = rig_warnings;
   out.warnings.insert(out.warnings.end(), video_problems.begin(), video_problems.end());
   return out;

@@ -46,6 +46,11 @@ VideoInfo ProbeVideo(const std::string& path);
 std::vector<std::string> RecordingVideoPaths(const ExperimentSpec& point, const Rig& rig,
                                              const std::string& trial_dir);
 
+// The trial's rig as LoadRecordingTrial reads it (data.rig_file in
+// data.rig_units, checked, renamed by data.camera_names), without the video
+// checks. Throws hb::Error naming the file.
+Rig LoadRecordingRig(const ExperimentSpec& point, const std::string& trial_id);
+
 // One loaded trial and its warnings: the rig's plausibility warnings
 // (CheckRigPlausible; its errors throw) and the video mismatches (warnings
 // under video_check: warn; under video_check: error they throw instead).

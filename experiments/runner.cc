@@ -354,8 +354,12 @@ Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, 
   in.rig = &trial.rig;
   in.keypoints = &trial.keypoints;
   in.ground_truth = trial.ground_truth ? &*trial.ground_truth : nullptr;
-  in.num_frames = trial.ground_truth ? trial.ground_truth->keypoints_in_world.num_frames() : 0;
+  in.num_frames =
+      trial.ground_truth ? trial.ground_truth->keypoints_in_world.num_frames() : trial.num_frames;
   in.fps_hz = point.data.fps_hz;
+  in.trial_id = task.trial_id;
+  in.video_paths = trial.video_paths;
+  in.config_dir = ExperimentConfigDir(point);
   if (point.data.source == "recordings") in.source_path = RecordingTrialDir(point, task.trial_id);
   in.seed = DetectionSeed(point, task);
   std::vector<std::string> detector_notes;
