@@ -37,6 +37,11 @@ struct DetectorInput {
   // Frames of the trial: the ground truth's (synthetic), the videos'
   // (recordings with data.videos: Trial::num_frames), 0 = unknown.
   int num_frames = 0;
+  // num_frames is what the videos' containers report (recordings), an
+  // estimate: detectors that place detections by frame id (`precomputed`)
+  // do not require their span to equal it; those that read the videos
+  // (`onnx`) read that many frames.
+  bool num_frames_estimated = false;
   double fps_hz = 30;
   uint64_t seed = 0;  // derived from (experiment seed, task id)
 };
@@ -60,9 +65,9 @@ class Detector {
   // the working directory. The runner hashes their contents into the
   // detections' key (experiments/experiment.h TaskSpec::detections_config),
   // so that editing one reruns the detection. Called before the trial is
-  // loaded: `input` has the rig (recordings; nullptr otherwise), keypoints,
-  // trial_id, source_path and config_dir, nothing else. A path that does not
-  // exist is allowed here (Detect reports it). Default: none.
+  // loaded: `input` has the rig (recordings, when it can be read; nullptr
+  // otherwise), trial_id, source_path and config_dir, nothing else. A path
+  // that does not exist is allowed here (Detect reports it). Default: none.
   virtual std::vector<std::string> ResourcePaths(const DetectorInput& input) const {
     (void)input;
     return {};

@@ -438,7 +438,11 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
     for (int t = 0; t < T; ++t) {
       if (!source->Next(&frame))
         HB_THROW("onnx: camera '", rig[c].name(), "': ", video, " ends after ", t,
-                 " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
+                 " frames, but the trial has ", T, " (frame ", t, " cannot be read",
+                 input.num_frames_estimated
+                     ? "; the trial's frame count is the longest video's as its container reports it"
+                     : "",
+                 ")");
       if (tty && (t % 10 == 0 || t + 1 == T)) {
         std::fprintf(stderr, "\ronnx: camera %zu/%zu (%s) frame %d/%d ", c + 1, C,
                      rig[c].name().c_str(), t + 1, T);

@@ -713,7 +713,7 @@ PrecomputedDetections ReadHandbenchH5(const PrecomputedOptions& options, const D
     from[c] = static_cast<int>(it - stored.cameras.begin());
   }
   const int T = stored.observations.num_frames();
-  if (input.num_frames > 0 && T != input.num_frames)
+  if (input.num_frames > 0 && !input.num_frames_estimated && T != input.num_frames)
     HB_THROW(where, ": ", T, " frames stored, but the trial has ", input.num_frames);
   PrecomputedDetections out;
   out.observations = Observations2D(T, static_cast<int>(rig.size()), set, input.fps_hz);
@@ -755,7 +755,8 @@ PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput
       });
   PrecomputedDetections out;
   const size_t T =
-      FrameAxis(cams, rig, where, options_.format == "csv", input.num_frames, &out.first_frame_id);
+      FrameAxis(cams, rig, where, options_.format == "csv",
+                input.num_frames_estimated ? 0 : input.num_frames, &out.first_frame_id);
   // [c][t]: the persons of frame t, nullptr where the camera has none.
   std::vector<std::vector<const std::vector<Person>*>> at(C, {T, nullptr});
   for (size_t c = 0; c < C; ++c) {

@@ -102,8 +102,9 @@ struct PrecomputedDetections {
 class PrecomputedDetector : public Detector {
  public:
   explicit PrecomputedDetector(PrecomputedOptions options);
-  // Needs input.rig and input.keypoints; with input.num_frames > 0 the
-  // detections must span exactly that many frames. Throws hb::Error naming
+  // Needs input.rig and input.keypoints; with input.num_frames > 0 (and not
+  // num_frames_estimated, a video container's count) the detections must
+  // span exactly that many frames. Throws hb::Error naming
   // the file (and position, entry, row or person) for missing files or
   // directories, malformed JSON or CSV, wrong keypoint counts, cameras that
   // are not the rig's, frame ids that repeat or go backwards in a file, and

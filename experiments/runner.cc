@@ -356,6 +356,7 @@ Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, 
   in.ground_truth = trial.ground_truth ? &*trial.ground_truth : nullptr;
   in.num_frames =
       trial.ground_truth ? trial.ground_truth->keypoints_in_world.num_frames() : trial.num_frames;
+  in.num_frames_estimated = !trial.ground_truth && trial.num_frames > 0;
   in.fps_hz = point.data.fps_hz;
   in.trial_id = task.trial_id;
   in.video_paths = trial.video_paths;

@@ -8,11 +8,16 @@
 //   finds the blob;
 // - `handbench detect` stores those detections, `precomputed` (format
 //   handbench_h5) reads them back bit-identical, and an experiment on them
-//   gives the same reconstructions as the one that ran the network.
+//   gives the same reconstructions as the one that ran the network;
+// - the `onnx` detector on MuJoCo renders of a synthetic trial (`handbench
+//   synth --render`), boxed by the true projections of the hand, with a
+//   model whose outputs do not depend on the image (simcc_const): each
+//   keypoint must land where the crop of that box maps the model's location.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,12 +26,14 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/rig_io.h"
 #include "detectors/detections_h5.h"
 #include "experiments/cli.h"
 #include "experiments/experiment.h"
 #include "experiments/runner.h"
 #include "experiments/yaml_config.h"
 #include "results/hdf5_store.h"
+#include "synthetic/render.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -293,6 +300,114 @@ TEST_F(OnnxExperiment, ATrialWithoutVideosIsAnErrorNamingTheFix) {
   EXPECT_EQ(RunHandbench({"run", path, "-o", dir.File("nv"), "-j", "1"}), 3);
   const ResultFile f = ResultFile::Open(dir.File("nv/results.h5"));
   EXPECT_THAT(f.ReadTaskRecord(f.TaskIds().at(0)).error, HasSubstr("set data.videos"));
+}
+
+TEST_F(OnnxExperiment, RunsOnSyntheticRendersThroughAnExperiment) {
+  std::string why;
+  if (!EglAvailable(&why)) GTEST_SKIP() << "no EGL for the renders: " << why;
+  // 3 ring cameras of 320x240 px, 6 frames, rendered at full size.
+  testing::WriteFile(dir.File("synth.yaml"),
+                     "name: renders\nseed: 5\n"
+                     "data: {subjects: 1, tasks: [A], duration_s: 0.2, rig: ring, num_cameras: 3,"
+                     " image_width: 320, image_height: 240, focal_px: 300, ring_radius_m: 1.2}\n"
+                     "detectors: [{name: ideal, plugin: synthetic_error, preset: rtm_hand5}]\n"
+                     "methods: [{name: dlt, plugin: dlt}]\n");
+  ASSERT_EQ(RunHandbench({"synth", dir.File("synth.yaml"), "-o", dir.File("synth.h5"), "--render",
+                          dir.File("renders"), "--render-scale-down", "1", "--render-every", "1"}),
+            0);
+  const Trial synth = ResultFile::Open(dir.File("synth.h5")).ReadTrial("s01_A_1");
+  const int T = synth.ground_truth->keypoints_in_world.num_frames();
+  ASSERT_EQ(T, 6);
+  // A recording of the renders: the rig, the frames (folders of PNGs), and
+  // the box detector's detections = the true projections of the hand.
+  const std::string trial_dir = dir.File("rec/s01_A_1");
+  fs::create_directories(trial_dir);
+  WriteRig(synth.rig, trial_dir + "/calibration.toml");
+  const KeypointSet& hand = KeypointSet::Builtin("hand_21");
+  std::ostringstream csv;
+  csv.precision(17);
+  csv << "frame,camera,keypoint,u,v,confidence\n";
+  // The expected crop per (camera, frame), by the rules of
+  // detectors/onnx_detector.h: extent, 10 px dilation, clamp, 1.25 padding,
+  // square; 64 input px = `size` image px around `centre`.
+  struct Crop {
+    double cx, cy, size;
+  };
+  std::vector<std::vector<Crop>> crops(synth.rig.size());
+  for (size_t c = 0; c < synth.rig.size(); ++c) {
+    const Camera& cam = synth.rig[c];
+    for (int t = 0; t < T; ++t) {
+      double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+      for (int j = 0; j < synth.keypoints.size(); ++j) {
+        const std::string& name = synth.keypoints.Name(j);
+        if (std::find(hand.names().begin(), hand.names().end(), name) == hand.names().end())
+          continue;
+        const Eigen::Vector2d p = cam.Project(synth.ground_truth->keypoints_in_world.at(t, j));
+        csv << t << "," << cam.name() << "," << name << "," << p.x() << "," << p.y() << ",0.9\n";
+        x0 = std::min(x0, p.x());
+        y0 = std::min(y0, p.y());
+        x1 = std::max(x1, p.x());
+        y1 = std::max(y1, p.y());
+      }
+      x0 = std::max(x0 - 10, 0.0);
+      y0 = std::max(y0 - 10, 0.0);
+      x1 = std::min(x1 + 10, cam.width() - 1.0);
+      y1 = std::min(y1 + 10, cam.height() - 1.0);
+      ASSERT_LT(x0, x1) << "the hand must be in view of " << cam.name();
+      crops[c].push_back({0.5 * (x0 + x1), 0.5 * (y0 + y1), 1.25 * std::max(x1 - x0, y1 - y0)});
+    }
+  }
+  testing::WriteFile(trial_dir + "/boxes.csv", csv.str());
+  std::string hand_names = "[" + Join(hand.names(), ", ") + "]";
+  testing::WriteFile(
+      dir.File("rec.yaml"),
+      "name: on_renders\nseed: 5\n"
+      "data: {source: recordings, path: rec, trials: [s01_A_1], rig_file: calibration.toml,"
+      " keypoints: arm_hand_28, fps_hz: 30, videos: \"" +
+          dir.File("renders/s01_A_1") +
+          "/{camera}\"}\n"
+          "detectors: [{name: onnx, plugin: onnx, model: models/simcc_const.onnx, input_width: 64,"
+          " input_height: 64, box_format: csv, box_path: boxes.csv, box_file_keypoints: " +
+          hand_names +
+          ", box_dilation_px: 10, progress: false}]\n"
+          "methods: [{name: dlt, plugin: dlt}]\n");
+  ASSERT_EQ(RunHandbench({"run", dir.File("rec.yaml"), "-o", dir.File("rec_out"), "-j", "1"}), 0);
+  const Trial rec = ResultFile::Open(dir.File("rec_out/results.h5")).ReadTrial("s01_A_1");
+  const Observations2D& obs = rec.observations.at("onnx");
+  ASSERT_EQ(obs.num_frames(), T);
+  // simcc_const's locations (input px), as make_onnx_models.py writes them.
+  std::vector<double> X, Y, S;
+  {
+    std::istringstream in(testing::ReadFile(dir.File("models/truth.txt")));
+    int k;
+    double x, y, sc, hx, hy;
+    while (in >> k >> x >> y >> sc >> hx >> hy) {
+      X.push_back(x);
+      Y.push_back(y);
+      S.push_back(sc);
+    }
+  }
+  double worst = 0;
+  for (size_t c = 0; c < rec.rig.size(); ++c)
+    for (int t = 0; t < T; ++t)
+      for (int k = 0; k < 21; ++k) {
+        const auto it =
+            std::find(rec.keypoints.names().begin(), rec.keypoints.names().end(), hand.Name(k));
+        ASSERT_NE(it, rec.keypoints.names().end());
+        const Detection2D& d =
+            obs.at(t, static_cast<int>(c), static_cast<int>(it - rec.keypoints.names().begin()));
+        if (S[k] <= 0) {
+          EXPECT_TRUE(d.IsMissing());
+          continue;
+        }
+        const Crop& q = crops[c][t];
+        const double u = (X[k] - 32) * q.size / 64 + q.cx, v = (Y[k] - 32) * q.size / 64 + q.cy;
+        const double err = std::hypot(d.u - u, d.v - v);
+        worst = std::max(worst, err);
+        EXPECT_LT(err, 0.5) << rec.rig[c].name() << " frame " << t << " keypoint " << hand.Name(k);
+      }
+  std::printf("onnx on renders: worst error %.4f px against the crops of the true hand boxes\n",
+              worst);
 }
 
 }  // namespace
