@@ -587,7 +587,10 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
     }
     // Detectors that read files (model weights, detection files): the
     // contents of those files join the detections' key, per trial (the files
-    // of a recording are in its directory; docs/running.md "Resuming").
+    // of a recording are in its directory; docs/detectors.md "The files a
+    // detector reads are part of its detections' key"). Each file is read
+    // once per expansion.
+    ResourceHashCache resource_cache;
     std::vector<std::unique_ptr<Detector>> reader(point.detectors.size());
     for (size_t i = 0; i < point.detectors.size(); ++i) {
       auto det = plugins.detectors.Create(point.detectors[i].plugin, point.detectors[i].options);
@@ -615,7 +618,7 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
         in.trial_id = ref.id;
         in.source_path = trial_dir;
         in.config_dir = config_dir;
-        return ResourceHashHex(det.ResourcePaths(in));
+        return ResourceHashHex(det.ResourcePaths(in), &resource_cache);
       };
       const std::string& subject = ref.subject;
       const std::string& task = ref.task;

@@ -60,5 +60,23 @@ TEST(ResourceHash, DirectoriesHashTheirFilesByNameAndMissingPathsDiffer) {
             ResourceHashHex({dir.File("y"), dir.File("x")}));
 }
 
+TEST(ResourceHash, TheCacheReadsEachPathOnceAndGivesTheSameHash) {
+  testing::TempDir dir;
+  testing::WriteFile(dir.File("model.onnx"), "weights");
+  testing::WriteFile(dir.File("boxes1.csv"), "1");
+  testing::WriteFile(dir.File("boxes2.csv"), "2");
+  ResourceHashCache cache;
+  const std::string t1 = ResourceHashHex({dir.File("model.onnx"), dir.File("boxes1.csv")}, &cache);
+  EXPECT_EQ(t1, ResourceHashHex({dir.File("model.onnx"), dir.File("boxes1.csv")}));
+  EXPECT_EQ(cache.size(), 2u);
+  const std::string t2 = ResourceHashHex({dir.File("model.onnx"), dir.File("boxes2.csv")}, &cache);
+  EXPECT_EQ(t2, ResourceHashHex({dir.File("model.onnx"), dir.File("boxes2.csv")}));
+  EXPECT_EQ(cache.size(), 3u);
+  // The cached value is used (the file is not read again).
+  testing::WriteFile(dir.File("model.onnx"), "other weights");
+  EXPECT_EQ(ResourceHashHex({dir.File("model.onnx"), dir.File("boxes1.csv")}, &cache), t1);
+  EXPECT_NE(ResourceHashHex({dir.File("model.onnx"), dir.File("boxes1.csv")}), t1);
+}
+
 }  // namespace
 }  // namespace hb
