@@ -8,11 +8,11 @@
 // Per camera and frame:
 // 1. a box: the extent of the `box_keypoints` that a `precomputed` box
 //    detector found with confidence >= box_min_confidence (e.g. the right
-//    hand of Halpe whole-body detections, as the paper did, section "Methods"
-//    of its text: a box around Halpe's hand keypoints dilated by 60 px), or
-//    where it found none, the extent of this detector's own keypoints of the
-//    previous frame (box_track); dilated by box_dilation_px on every side,
-//    clamped to the image;
+//    hand of Halpe whole-body detections, as the paper did, section II.C
+//    "Hand Keypoint Detection": a box around Halpe's hand keypoints dilated
+//    by 60 px), or where it found none, the extent of this detector's own
+//    keypoints of the previous frame (box_track); dilated by
+//    box_dilation_px on every side, clamped to the image;
 // 2. MMPose's top-down crop: centre and size of the box, the size times
 //    box_padding (MMPose's GetBBoxCenterScale, padding 1.25), widened or
 //    heightened to the network's aspect ratio, and an affine warp (bilinear,
