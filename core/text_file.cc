@@ -18,6 +18,13 @@ std::string ReadTextFile(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) HB_THROW(path, ": no such file");
   if (fs::is_directory(path, ec)) HB_THROW(path, ": is a directory, expected a file");
+  // A device or a pipe (/dev/zero, /dev/stdin) could be read forever.
+  if (!fs::is_regular_file(path, ec))
+    HB_THROW(path, ": is not a regular file (a device, pipe or socket); expected a file");
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxTextFileBytes)
+    HB_THROW(path, ": ", size, " bytes; text inputs are at most ", kMaxTextFileBytes,
+             " bytes (is it the right file?)");
   std::ifstream in(path, std::ios::binary);
   if (!in) HB_THROW(path, ": cannot open it for reading");
   std::ostringstream ss;

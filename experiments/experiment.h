@@ -12,7 +12,7 @@
 
 #include "core/config.h"
 #include "core/options.h"
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 #include "results/metrics.h"  // MetricsOptions: the `metrics:` block
 
 namespace hb {

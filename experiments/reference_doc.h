@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 
 namespace hb {
 

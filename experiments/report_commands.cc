@@ -21,7 +21,7 @@
 #include "core/angles.h"
 #include "core/error.h"
 #include "experiments/experiment.h"
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 #include "experiments/synthetic_source.h"
 #include "experiments/yaml_config.h"
 #include "results/detector_metrics.h"

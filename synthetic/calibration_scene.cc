@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/angles.h"
 #include "core/random.h"
 #include "synthetic/rigs.h"
 
@@ -23,7 +24,7 @@ std::vector<RigidTransform> CalibrationBoardPoses(const Rig& rig, const BoardOpt
     // Tilt the facing direction by up to max_tilt about a random perpendicular axis.
     Eigen::Vector3d axis = to_camera.cross(Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
     axis.normalize();
-    const double tilt = rng.Uniform(0, options.max_tilt_deg) * M_PI / 180;
+    const double tilt = DegToRad(rng.Uniform(0, options.max_tilt_deg));
     const Eigen::Vector3d facing = Eigen::AngleAxisd(tilt, axis) * to_camera;
     const Eigen::Vector3d z = -facing;
     Eigen::Vector3d x = z.cross(Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));

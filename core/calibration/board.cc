@@ -18,10 +18,12 @@ const OptionFields<BoardOptions>& BoardOptions::Fields() {
   static const auto* f =
       &(*new OptionFields<O>("BoardOptions"))
            .Add("type", &O::type, "", "board kind", Rule::OneOf({"charuco", "checkerboard"}))
+           // At most 1000 per side (a million corners): more is a typo, and
+           // NumCorners() must not overflow.
            .Add("squares_x", &O::squares_x, "", "squares along the board's x (inner corners + 1)",
-                Rule::AtLeast(3))
+                Rule::Range(3, 1000))
            .Add("squares_y", &O::squares_y, "", "squares along the board's y (inner corners + 1)",
-                Rule::AtLeast(3))
+                Rule::Range(3, 1000))
            .Add("square_m", &O::square_m, "m", "square side", Rule::Positive())
            .Add("marker_m", &O::marker_m, "m", "(charuco) marker side, < square_m",
                 Rule::Positive())

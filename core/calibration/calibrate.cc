@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/angles.h"
 #include "core/calibration/diagnostics.h"
 #include "core/calibration/problem.h"
 #include "core/calibration/seed.h"
@@ -264,7 +265,7 @@ CalibrationResult Calibrate(const BoardObservations& obs, const CalibrationOptio
     const int c = o.icam.intrinsics;
     const RigidTransform cam_from_ref = c == 0 ? RigidTransform() : FromPose(p.extrinsics[c - 1]);
     const Eigen::Matrix3d R = (cam_from_ref * FromPose(p.frames[o.iframe])).R();
-    tilts_deg[c].push_back(std::acos(std::min(1.0, std::abs(R(2, 2)))) * 180 / M_PI);
+    tilts_deg[c].push_back(RadToDeg(std::acos(std::min(1.0, std::abs(R(2, 2))))));
   }
   if (diagnostics.uncertainty)
     result.uncertainty = calibration_internal::ComputeProjectionUncertainty(

@@ -23,7 +23,7 @@
 #include "core/rig_io.h"
 #include "detectors/precomputed.h"
 #include "experiments/experiment.h"
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 #include "experiments/report_commands.h"
 #include "experiments/run_commands.h"
 #include "experiments/runner.h"

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "experiments/cli.h"
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 #include "experiments/yaml_config.h"
 #include "results/hdf5_store.h"
 #include "tests/testing.h"

@@ -1,6 +1,6 @@
 // libFuzzer target: an experiment YAML file, read and checked as `handbench run` does.
 #include "experiments/experiment.h"
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 #include "tests/fuzz/fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

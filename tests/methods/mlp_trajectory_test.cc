@@ -370,8 +370,10 @@ TEST(MlpTrajectoryOptions, CheckNamesFieldValueAndRule) {
   o.learning_rate_final = 0;
   expect_error(o, "learning_rate_final = 0", "learning_rate_final > 0");
   o = {};
-  o.iterations = -1;
-  expect_error(o, "iterations = -1", "iterations >= 0");
+  // At least one AdamW iteration on the objective (the end_to_end plugin's
+  // rule, now the struct's own: the plugin reaches these fields directly).
+  o.iterations = 0;
+  expect_error(o, "iterations = 0", "iterations >= 1");
   o = {};
   o.weight_decay = -1e-5;
   expect_error(o, "weight_decay = -1e-05", "weight_decay >= 0");

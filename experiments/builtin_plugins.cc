@@ -1,4 +1,4 @@
-#include "experiments/plugins.h"
+#include "experiments/builtin_plugins.h"
 
 #include "detectors/onnx_detector.h"
 #include "detectors/precomputed.h"
