@@ -22,7 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A relative model path: the experiment file's directory first, then the
 // working directory (as the experiment's own paths).
