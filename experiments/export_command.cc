@@ -10,6 +10,7 @@
 #include "core/text_file.h"
 #include "experiments/trc.h"
 #include "results/hdf5_store.h"
+#include "results/report.h"
 
 namespace hb {
 
@@ -78,13 +79,6 @@ void WriteTrcFile(const Points3D& world_points, const KeypointSet& keypoints,
   for (int t = 0; t < world_points.num_frames(); ++t) trc.frame_numbers.push_back(t + 1);
   trc.points = options.axes == "opensim" ? WorldToOpenSimTrc(world_points) : world_points;
   WriteTrc(trc, fs::path(path).filename().string(), path);
-}
-
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 }  // namespace

@@ -1136,14 +1136,14 @@ std::string CsvNumber(const std::optional<double>& v) {
   return buf;
 }
 
-std::string CsvText(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+}  // namespace
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
 }
-
-}  // namespace
 
 std::string Table2Csv(const Table2& t) {
   std::vector<std::string> header = {
@@ -1169,10 +1169,10 @@ std::string Table2Csv(const Table2& t) {
   out << Join(header, ",") << "\n";
   for (const Table2Row& row : t.rows) {
     for (const PairCell& pc : row.pairs) {
-      std::vector<std::string> cells = {CsvText(row.label),
-                                        CsvText(row.sweep_label),
-                                        CsvText(pc.baseline),
-                                        CsvText(pc.other),
+      std::vector<std::string> cells = {CsvField(row.label),
+                                        CsvField(row.sweep_label),
+                                        CsvField(pc.baseline),
+                                        CsvField(pc.other),
                                         StrCat(pc.n_trials),
                                         StrCat(pc.failed_baseline.size()),
                                         StrCat(pc.failed_other.size()),

@@ -197,6 +197,10 @@ std::string Table2Markdown(const Table2& table);
 std::string Table2Latex(const Table2& table);
 std::string Table2Csv(const Table2& table);
 
+// One CSV field as RFC 4180 writes it: as is, or in double quotes (inner
+// quotes doubled) when it holds a comma, a quote or a line break.
+std::string CsvField(const std::string& s);
+
 // `s` as letters, digits and '_': every run of other characters one '_',
 // none at the ends ("detector / method" -> "detector_method",
 // "data.anatomy_variation" -> "data_anatomy_variation"); for CSV column

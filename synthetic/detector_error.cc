@@ -272,8 +272,7 @@ SyntheticErrorOptions SyntheticErrorPreset(const std::string& name, const std::s
 
 SyntheticErrorOptions SyntheticErrorOptionsFromConfig(const ConfigNode& node) {
   SyntheticErrorOptions options;
-  SyntheticErrorOptions::Fields().Apply(node, &options, PluginMetaKeys());
-  options.Check();
+  ReadPluginOptions(node, &options);  // the preset hook of Fields() first
   return options;
 }
 
