@@ -73,7 +73,7 @@ function(hb_library name)
 endfunction()
 
 hb_library(hb_core DIRS core core/calibration
-  LINKS PUBLIC Eigen3::Eigen Ceres::ceres mrcal::mrcal mujoco::mujoco
+  LINKS PUBLIC Eigen3::Eigen Ceres::ceres mrcal::mrcal mujoco::mujoco hdf5::hdf5
         opencv_core opencv_imgproc opencv_calib3d opencv_aruco opencv_imgcodecs opencv_videoio
         PRIVATE tomlplusplus::tomlplusplus hb_version)
 hb_library(hb_detectors DIRS detectors

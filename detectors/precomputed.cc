@@ -16,6 +16,7 @@
 #include "core/text_file.h"
 #include "detectors/detections_h5.h"
 #include "detectors/person_selection.h"
+#include "detectors/tool_formats.h"
 
 namespace hb {
 
@@ -43,8 +44,15 @@ constexpr long long kMaxFrames = 10000000;
 
 const std::vector<std::string>& Formats() {
   static const std::vector<std::string> f = {"openpose_json", "mmpose_json", "csv",
-                                             "handbench_h5"};
+                                             "handbench_h5", "sleap_h5",    "dlc_csv",
+                                             "dlc_h5"};
   return f;
+}
+
+// Formats of other tools whose files name their own keypoints, one file per
+// camera (detectors/tool_formats.h).
+bool IsToolFormat(const std::string& format) {
+  return format == "sleap_h5" || format == "dlc_csv" || format == "dlc_h5";
 }
 
 const std::map<std::string, std::vector<std::string>>& Layouts() {
@@ -488,7 +496,7 @@ const OptionFields<PrecomputedOptions>& PrecomputedOptions::Fields() {
            .Add("min_confidence", &PrecomputedOptions::min_confidence, "",
                 "detections below this confidence become missing", Rule::UnitInterval())
            .Add("clip_scores", &PrecomputedOptions::clip_scores, "",
-                "mmpose_json: clip scores above 1 to 1 (false: an error)")
+                "mmpose_json, sleap_h5: clip scores above 1 to 1 (false: an error)")
            .Add("h5_trial", &PrecomputedOptions::h5_trial, "",
                 "handbench_h5: the trial id in the file (\"\" = the trial's own id)")
            .Add("h5_detector", &PrecomputedOptions::h5_detector, "",
@@ -501,6 +509,9 @@ void PrecomputedOptions::Check() const {
   if (!layout.empty() && !Layouts().count(layout))
     HB_THROW("PrecomputedOptions::layout = '", layout, "'. Violated constraint: layout in {",
              Join(PrecomputedLayoutNames(), ", "), "} or \"\"");
+  if (IsToolFormat(format) && path.find("{camera}") == std::string::npos)
+    HB_THROW("PrecomputedOptions::path = '", path, "'. Violated constraint: format ", format,
+             " reads one file per camera: the path needs {camera}");
   if (format == "handbench_h5" && path.find("{camera}") != std::string::npos)
     HB_THROW("PrecomputedOptions::path = '", path,
              "'. Violated constraint: format handbench_h5 reads one file for all cameras (no "
@@ -601,6 +612,38 @@ std::vector<CameraFrames> ReadCameras(const PrecomputedOptions& options, const R
   return cams;
 }
 
+// sleap_h5 / dlc_csv / dlc_h5: every camera's file, where[c] = the file read;
+// *names = the keypoint names the files give (the same in every file).
+std::vector<CameraFrames> ReadToolCameras(const PrecomputedOptions& options, const Rig& rig,
+                                          const std::string& source_path,
+                                          std::vector<std::string>* where,
+                                          std::vector<std::string>* names,
+                                          std::vector<std::string>* notes) {
+  const size_t C = rig.size();
+  where->resize(C);
+  std::vector<CameraFrames> cams(C);
+  for (size_t c = 0; c < C; ++c) {
+    const std::string file = (*where)[c] = ResolvePath(options.path, rig[c].name(), source_path);
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec))
+      HB_THROW("precomputed: camera '", rig[c].name(), "': no file ", file, ParentListing(file));
+    ToolCameraFile f = options.format == "sleap_h5"  ? ReadSleapAnalysisFile(file, options.clip_scores)
+                       : options.format == "dlc_csv" ? ReadDlcCsvFile(file)
+                                                     : ReadDlcH5File(file);
+    if (c == 0)
+      *names = f.keypoints;
+    else if (f.keypoints != *names)
+      HB_THROW("precomputed: ", file, " names the keypoints (", Join(f.keypoints, ", "), "), but ",
+               (*where)[0], " names (", Join(*names, ", "), "): every camera's file must have the "
+               "same keypoints in the same order");
+    if (f.ids.empty()) HB_THROW("precomputed: ", file, ": no frames");
+    cams[c].ids = std::move(f.ids);
+    cams[c].persons = std::move(f.persons);
+    notes->insert(notes->end(), f.notes.begin(), f.notes.end());
+  }
+  return cams;
+}
+
 // The trial's frame axis: frame 0 is `origin` (CSV: frame 0; otherwise the
 // smallest first id over the cameras); returns the number of frames, checked
 // against num_frames when that is known.
@@ -617,7 +660,7 @@ size_t FrameAxis(const std::vector<CameraFrames>& cams, const Rig& rig,
   const long long frames = last_id - *origin + 1;
   const std::string axis = StrCat(
       "frame 0 is id ", *origin,
-      zero_origin ? " (CSV frames count from 0)" : ", the smallest first id over the cameras");
+      zero_origin ? " (the file's frames count from 0)" : ", the smallest first id over the cameras");
   if (frames > kMaxFrames || (num_frames > 0 && frames > num_frames))
     HB_THROW("precomputed: camera '", rig[last].name(), "' has frame id ", last_id, " (",
              where[last], "), frame ", frames - 1, " of the trial (", axis, "), but the trial has ",
@@ -746,16 +789,34 @@ PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput
   const KeypointSet& set = *input.keypoints;
   const size_t C = rig.size();
 
-  std::vector<std::string> file_names, where;
+  std::vector<std::string> file_names, where, tool_notes;
   std::string layout_name;
-  const std::vector<int> file_index = MapKeypoints(options_, set, &file_names, &layout_name);
-  const std::vector<CameraFrames> cams = ReadingInput(
-      StrCat("precomputed: ", options_.format, " detections ", options_.path), [&] {
-        return ReadCameras(options_, rig, input.source_path, file_names, layout_name, &where);
-      });
+  std::vector<int> file_index;
+  std::vector<CameraFrames> cams;
+  const std::string what = StrCat("precomputed: ", options_.format, " detections ", options_.path);
+  const bool tool = IsToolFormat(options_.format);
+  if (tool) {
+    std::vector<std::string> names;
+    cams = ReadingInput(what, [&] {
+      return ReadToolCameras(options_, rig, input.source_path, &where, &names, &tool_notes);
+    });
+    // The files' own names unless file_keypoints or layout rename them.
+    PrecomputedOptions o = options_;
+    if (o.file_keypoints.empty() && o.layout.empty()) o.file_keypoints = names;
+    file_index = MapKeypoints(o, set, &file_names, &layout_name);
+    if (file_names.size() != names.size())
+      HB_THROW("precomputed: ", where[0], " has ", names.size(), " keypoints (",
+               Join(names, ", "), "), but the ", layout_name, " has ", file_names.size());
+  } else {
+    file_index = MapKeypoints(options_, set, &file_names, &layout_name);
+    cams = ReadingInput(what, [&] {
+      return ReadCameras(options_, rig, input.source_path, file_names, layout_name, &where);
+    });
+  }
   PrecomputedDetections out;
+  // CSV frames and the other tools' frame indices count video frames from 0.
   const size_t T =
-      FrameAxis(cams, rig, where, options_.format == "csv",
+      FrameAxis(cams, rig, where, options_.format == "csv" || tool,
                 input.num_frames_estimated ? 0 : input.num_frames, &out.first_frame_id);
   // [c][t]: the persons of frame t, nullptr where the camera has none.
   std::vector<std::vector<const std::vector<Person>*>> at(C, {T, nullptr});
@@ -796,13 +857,15 @@ PrecomputedDetections PrecomputedDetector::DetectWithDetails(const DetectorInput
     }
   }
   out.notes = ReportNotes(out, options_.format);
+  out.notes.insert(out.notes.end(), tool_notes.begin(), tool_notes.end());
   return out;
 }
 
 void RegisterPrecomputedDetector(DetectorRegistry* registry) {
   RegisterPlugin<PrecomputedDetector, PrecomputedOptions>(
       registry, "precomputed",
-      "detections read from disk: OpenPose JSON, MMPose/RTMPose JSON, CSV (docs/recordings.md)");
+      "detections read from disk: OpenPose JSON, MMPose/RTMPose JSON, CSV, handbench detections "
+      "HDF5, SLEAP analysis HDF5, DeepLabCut CSV/HDF5 (docs/recordings.md)");
 }
 
 }  // namespace hb

@@ -19,6 +19,11 @@
 // - handbench_h5: a detections file written by `handbench detect`
 //   (detectors/detections_h5.h; docs/hdf5_schema.md "Detections files"), read
 //   exactly as stored: cameras and keypoints by name, one person per view.
+// - sleap_h5: per camera a SLEAP analysis HDF5 file; dlc_csv / dlc_h5: per
+//   camera a DeepLabCut CSV or HDF5 file (detectors/tool_formats.h). The files
+//   name their keypoints (SLEAP's nodes, DeepLabCut's bodyparts), matched to the
+//   experiment's by name unless file_keypoints or layout rename them; persons
+//   are SLEAP's tracks or DeepLabCut's individuals; frame 0 is video frame 0.
 // - csv: one file with the header frame,camera,keypoint,u,v,confidence (any
 //   column order; frame 0-based; keypoint by name; empty or nan u/v =
 //   missing). Single person.
@@ -38,7 +43,8 @@
 namespace hb {
 
 struct PrecomputedOptions {
-  std::string format = "openpose_json";  // openpose_json, mmpose_json, csv, handbench_h5
+  std::string format = "openpose_json";  // openpose_json, mmpose_json, csv, handbench_h5,
+                                        // sleap_h5, dlc_csv, dlc_h5
   // Where the detections are, `{camera}` replaced by each camera's name;
   // relative to the trial directory.
   std::string path = "{camera}";
@@ -63,8 +69,8 @@ struct PrecomputedOptions {
   double person_min_confidence = 0.1;
   // Detections below this confidence become missing (NaN, confidence 0).
   double min_confidence = 0;
-  // mmpose_json: scores above 1 (RTMPose's SimCC scores can be) are clipped
-  // to 1; with false they are an error.
+  // mmpose_json / sleap_h5: scores above 1 (RTMPose's SimCC scores and SLEAP's
+  // confidence-map peaks can be) are clipped to 1; with false they are an error.
   bool clip_scores = true;
   // handbench_h5: which (trial, detector) of the detections file to read
   // ("" = the trial's own id; "" = the trial's only detector).

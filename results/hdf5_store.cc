@@ -8,180 +8,15 @@
 #include <functional>
 
 #include "core/error.h"
+#include "core/hdf5_io.h"
 
-// The HDF5 C API is used rather than the C++ wrapper because it exposes the
-// object-creation property that turns off creation timestamps
-// (H5Pset_obj_track_times), which byte-identical outputs need, and because
-// its error stack can be silenced per call and turned into hb::Error.
+// Built on the HDF5 toolkit of core/hdf5_io.h (why the C API: there).
 
 namespace hb {
 
 namespace {
 
-// Owns one HDF5 identifier.
-class Handle {
- public:
-  Handle() = default;
-  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~Handle() { Reset(); }
-  Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
-  Handle& operator=(Handle&& o) noexcept {
-    Reset();
-    id_ = o.id_;
-    close_ = o.close_;
-    o.id_ = -1;
-    return *this;
-  }
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-  void Reset() {
-    if (id_ >= 0 && close_) close_(id_);
-    id_ = -1;
-  }
-
- private:
-  hid_t id_ = -1;
-  herr_t (*close_)(hid_t) = nullptr;
-};
-
-// Silences HDF5's automatic error printing; our messages say what failed.
-void SilenceHdf5() {
-  static const bool once = [] {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    return true;
-  }();
-  (void)once;
-}
-
-hid_t Checked(hid_t id, const std::string& file, const std::string& what) {
-  if (id < 0) HB_THROW(file, ": HDF5 error while ", what);
-  return id;
-}
-void Checked(herr_t status, const std::string& file, const std::string& what, int) {
-  if (status < 0) HB_THROW(file, ": HDF5 error while ", what);
-}
-
-Handle ObjectCreatePlist(hid_t cls) {
-  Handle p(H5Pcreate(cls), H5Pclose);
-  H5Pset_obj_track_times(p.get(), 0);
-  return p;
-}
-
-bool Exists(hid_t loc, const std::string& path) {
-  // Check each component: H5Lexists fails on a missing intermediate group.
-  size_t pos = 0;
-  while (true) {
-    pos = path.find('/', pos + 1);
-    const std::string prefix = path.substr(0, pos);
-    if (!prefix.empty() && prefix != "/" && H5Lexists(loc, prefix.c_str(), H5P_DEFAULT) <= 0)
-      return false;
-    if (pos == std::string::npos) return true;
-  }
-}
-
-Handle OpenGroup(hid_t file, const std::string& path, const std::string& fname) {
-  if (!Exists(file, path)) HB_THROW(fname, ": no group '", path, "'");
-  return Handle(Checked(H5Gopen2(file, path.c_str(), H5P_DEFAULT), fname, "opening " + path),
-                H5Gclose);
-}
-
-// Opens a group, creating it and its parents when missing.
-Handle EnsureGroup(hid_t file, const std::string& path, const std::string& fname) {
-  if (Exists(file, path)) return OpenGroup(file, path, fname);
-  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-  H5Pset_create_intermediate_group(lcpl.get(), 1);
-  Handle gcpl = ObjectCreatePlist(H5P_GROUP_CREATE);
-  return Handle(Checked(H5Gcreate2(file, path.c_str(), lcpl.get(), gcpl.get(), H5P_DEFAULT), fname,
-                        "creating group " + path),
-                H5Gclose);
-}
-
-void DeleteIfExists(hid_t loc, const std::string& name) {
-  if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(loc, name.c_str(), H5P_DEFAULT);
-}
-
-// ---- attributes -------------------------------------------------------------
-
-void WriteAttr(hid_t obj, const std::string& name, hid_t mem_type, hid_t file_type,
-               const void* data, const std::vector<hsize_t>& dims, const std::string& fname) {
-  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
-  Handle space(dims.empty() ? H5Screate(H5S_SCALAR)
-                            : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-               H5Sclose);
-  Handle attr(Checked(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT),
-                      fname, "creating attribute " + name),
-              H5Aclose);
-  Checked(H5Awrite(attr.get(), mem_type, data), fname, "writing attribute " + name, 0);
-}
-
-Handle StringType() {
-  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(t.get(), H5T_VARIABLE);
-  H5Tset_cset(t.get(), H5T_CSET_UTF8);
-  return t;
-}
-
-void WriteString(hid_t obj, const std::string& name, const std::string& value,
-                 const std::string& fname) {
-  Handle t = StringType();
-  const char* p = value.c_str();
-  WriteAttr(obj, name, t.get(), t.get(), &p, {}, fname);
-}
-
-void WriteStrings(hid_t obj, const std::string& name, const std::vector<std::string>& values,
-                  const std::string& fname) {
-  Handle t = StringType();
-  std::vector<const char*> ptrs;
-  for (const std::string& s : values) ptrs.push_back(s.c_str());
-  // HDF5 cannot make a zero-size simple dataspace attribute portable to h5py;
-  // an empty list is stored as an empty-string array of length 1 marked empty.
-  if (ptrs.empty()) {
-    WriteAttr(obj, name + "_count", H5T_NATIVE_INT64, H5T_STD_I64LE,
-              std::vector<int64_t>{0}.data(), {}, fname);
-    return;
-  }
-  if (H5Aexists(obj, (name + "_count").c_str()) > 0) H5Adelete(obj, (name + "_count").c_str());
-  WriteAttr(obj, name, t.get(), t.get(), ptrs.data(), {ptrs.size()}, fname);
-}
-
-template <typename T>
-void WriteNumber(hid_t obj, const std::string& name, T value, const std::string& fname) {
-  if constexpr (std::is_same_v<T, double>)
-    WriteAttr(obj, name, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, &value, {}, fname);
-  else if constexpr (std::is_same_v<T, uint64_t>)
-    WriteAttr(obj, name, H5T_NATIVE_UINT64, H5T_STD_U64LE, &value, {}, fname);
-  else {
-    const int64_t v = value;
-    WriteAttr(obj, name, H5T_NATIVE_INT64, H5T_STD_I64LE, &v, {}, fname);
-  }
-}
-
-Handle OpenAttr(hid_t obj, const std::string& name, const std::string& fname) {
-  if (H5Aexists(obj, name.c_str()) <= 0) HB_THROW(fname, ": missing attribute '", name, "'");
-  return Handle(Checked(H5Aopen(obj, name.c_str(), H5P_DEFAULT), fname, "opening attribute " + name),
-                H5Aclose);
-}
-
-std::vector<std::string> ReadStrings(hid_t obj, const std::string& name, const std::string& fname) {
-  if (H5Aexists(obj, (name + "_count").c_str()) > 0) return {};
-  Handle attr = OpenAttr(obj, name, fname);
-  Handle space(H5Aget_space(attr.get()), H5Sclose);
-  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
-  Handle t = StringType();
-  std::vector<char*> ptrs(std::max<hssize_t>(n, 1), nullptr);
-  Checked(H5Aread(attr.get(), t.get(), ptrs.data()), fname, "reading attribute " + name, 0);
-  std::vector<std::string> out;
-  for (hssize_t i = 0; i < n; ++i) out.emplace_back(ptrs[i] ? ptrs[i] : "");
-  H5Dvlen_reclaim(t.get(), space.get(), H5P_DEFAULT, ptrs.data());
-  return out;
-}
-
-std::string ReadString(hid_t obj, const std::string& name, const std::string& fname) {
-  const std::vector<std::string> v = ReadStrings(obj, name, fname);
-  if (v.size() != 1) HB_THROW(fname, ": attribute '", name, "' is not a single string");
-  return v[0];
-}
+using namespace h5;  // NOLINT(build/namespaces): the toolkit of this file
 
 // Coordinate kinds as the strings of CoordinateKindName, attribute `name`
 // (written only when known, so that files without kinds stay as they were).
@@ -221,17 +56,6 @@ std::vector<CoordinateKind> ReadCoordinateKinds(hid_t obj, const std::string& na
   return kinds;
 }
 
-template <typename T>
-T ReadNumber(hid_t obj, const std::string& name, const std::string& fname) {
-  Handle attr = OpenAttr(obj, name, fname);
-  T value{};
-  hid_t mem = std::is_same_v<T, double>     ? H5T_NATIVE_DOUBLE
-              : std::is_same_v<T, uint64_t> ? H5T_NATIVE_UINT64
-                                            : H5T_NATIVE_INT64;
-  Checked(H5Aread(attr.get(), mem, &value), fname, "reading attribute " + name, 0);
-  return value;
-}
-
 // Determinacy per coordinate or scale group as a string attribute
 // (DeterminacyName); written only when analysed, an absent attribute reads
 // as an empty vector (not analysed: files from before it was stored).
@@ -264,123 +88,6 @@ std::vector<Determinacy> ReadDeterminacy(hid_t obj, const std::string& name, siz
     HB_THROW(fname, ": ", where, ": attribute ", name, " has ", out.size(), " entries for ",
              num_names, " names");
   return out;
-}
-
-// An optional int64 attribute (absent in files from before it was written).
-int64_t ReadOptionalInt(hid_t obj, const std::string& name, int64_t absent,
-                        const std::string& fname) {
-  if (H5Aexists(obj, name.c_str()) <= 0) return absent;
-  return ReadNumber<int64_t>(obj, name, fname);
-}
-
-// ---- datasets ---------------------------------------------------------------
-
-template <typename T>
-hid_t NativeType() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  if constexpr (std::is_same_v<T, uint8_t>) return H5T_NATIVE_UINT8;
-  if constexpr (std::is_same_v<T, int64_t>) return H5T_NATIVE_INT64;
-}
-template <typename T>
-hid_t FileType() {
-  if constexpr (std::is_same_v<T, double>) return H5T_IEEE_F64LE;
-  if constexpr (std::is_same_v<T, uint8_t>) return H5T_STD_U8LE;
-  if constexpr (std::is_same_v<T, int64_t>) return H5T_STD_I64LE;
-}
-
-template <typename T>
-void WriteDataset(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims,
-                  const T* data, const std::string& units, const std::string& fname) {
-  DeleteIfExists(loc, name);
-  hsize_t total = 1;
-  for (hsize_t d : dims) total *= d;
-  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle dcpl = ObjectCreatePlist(H5P_DATASET_CREATE);
-  Handle ds(Checked(H5Dcreate2(loc, name.c_str(), FileType<T>(), space.get(), H5P_DEFAULT,
-                               dcpl.get(), H5P_DEFAULT),
-                    fname, "creating dataset " + name),
-            H5Dclose);
-  if (total > 0)
-    Checked(H5Dwrite(ds.get(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), fname,
-            "writing dataset " + name, 0);
-  if (!units.empty()) WriteString(ds.get(), "units", units, fname);
-}
-
-template <typename T>
-std::vector<T> ReadDataset(hid_t loc, const std::string& name, std::vector<hsize_t>* dims_out,
-                           const std::string& fname) {
-  if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) <= 0)
-    HB_THROW(fname, ": missing dataset '", name, "'");
-  Handle ds(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
-            H5Dclose);
-  // HDF5 converts between numeric types silently (an integer dataset reads
-  // as doubles, a double one is truncated into integers): the stored class
-  // must be the one handbench writes (docs/hdf5_schema.md).
-  {
-    Handle type(H5Dget_type(ds.get()), H5Tclose);
-    const H5T_class_t cls = H5Tget_class(type.get());
-    const bool want_float = std::is_same_v<T, double>;
-    const H5T_class_t want = want_float ? H5T_FLOAT : H5T_INTEGER;
-    if (cls != want)
-      HB_THROW(fname, ": dataset '", name, "' holds ",
-               cls == H5T_FLOAT     ? "floating-point"
-               : cls == H5T_INTEGER ? "integer"
-               : cls == H5T_STRING  ? "string"
-                                    : "non-numeric",
-               " values, expected ", want_float ? "floating-point" : "integer",
-               " (the file was not written by handbench or is damaged)");
-  }
-  Handle space(H5Dget_space(ds.get()), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  std::vector<hsize_t> dims(std::max(rank, 0));
-  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
-  // Bounded before allocating: 2^31 values (16 GiB of doubles) is more than
-  // any dataset handbench writes for the longest trial the schema accepts.
-  constexpr hsize_t kMaxValues = hsize_t{1} << 31;
-  hsize_t total = 1;
-  for (hsize_t d : dims) {
-    if (d != 0 && total > kMaxValues / d)
-      HB_THROW(fname, ": dataset '", name, "' is larger than 2^31 values; the file is damaged");
-    total *= d;
-  }
-  std::vector<T> out(total);
-  if (total > 0)
-    Checked(H5Dread(ds.get(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), fname,
-            "reading dataset " + name, 0);
-  if (dims_out) *dims_out = dims;
-  return out;
-}
-
-void ExpectDims(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& expected,
-                const std::string& fname, const std::string& what) {
-  if (dims != expected) {
-    std::string got, want;
-    for (hsize_t d : dims) got += StrCat(got.empty() ? "" : "x", d);
-    for (hsize_t d : expected) want += StrCat(want.empty() ? "" : "x", d);
-    HB_THROW(fname, ": dataset '", what, "' has shape ", got, ", expected ", want);
-  }
-}
-
-std::vector<std::string> ChildNames(hid_t file, const std::string& path, const std::string& fname) {
-  std::vector<std::string> names;
-  if (!Exists(file, path)) return names;
-  Handle g = OpenGroup(file, path, fname);
-  H5G_info_t info;
-  H5Gget_info(g.get(), &info);
-  for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t n = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0,
-                                         H5P_DEFAULT);
-    std::string name(n, '\0');
-    H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), n + 1,
-                       H5P_DEFAULT);
-    names.push_back(name);
-  }
-  return names;
-}
-
-void CheckName(const std::string& what, const std::string& name) {
-  if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..")
-    HB_THROW(what, " '", name, "' cannot be an HDF5 group name (empty, '/', '.' or '..')");
 }
 
 // ---- rig --------------------------------------------------------------------
@@ -484,7 +191,7 @@ ResultFile& ResultFile::operator=(ResultFile&& o) noexcept {
 }
 
 ResultFile ResultFile::Create(const std::string& path) {
-  SilenceHdf5();
+  Silence();
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0)
     HB_THROW(path, ": cannot create HDF5 file (does the directory exist and is it writable?)");
@@ -492,7 +199,7 @@ ResultFile ResultFile::Create(const std::string& path) {
 }
 
 ResultFile ResultFile::Open(const std::string& path) {
-  SilenceHdf5();
+  Silence();
   FILE* probe = std::fopen(path.c_str(), "rb");
   if (!probe) HB_THROW(path, ": cannot open file for reading");
   std::fclose(probe);

@@ -86,13 +86,18 @@ TEST(IncludeMatrix, ThirdPartyLibrariesStayInTheirFolders) {
       {"yaml-cpp/", {"experiments"}},
       {"H5Cpp.h", {"results", "detectors"}},
       {"hdf5.h", {"results", "detectors"}},
+      {"core/hdf5_io.h", {"results", "detectors"}},  // it includes <hdf5.h>
       {"CLI/", {"experiments"}},
   };
+  // The shared HDF5 toolkit is the one place in core/ that includes <hdf5.h>.
+  const std::set<std::string> hdf5_toolkit = {"core/hdf5_io.h", "core/hdf5_io.cc"};
   for (const std::string folder :
        {"core", "detectors", "methods", "synthetic", "results", "experiments"}) {
     for (const Include& inc : IncludesUnder(folder)) {
       for (const auto& [prefix, folders] : rules) {
         if (inc.target.rfind(prefix, 0) != 0) continue;
+        if ((prefix == "hdf5.h" || prefix == "core/hdf5_io.h") && hdf5_toolkit.count(inc.file))
+          continue;
         EXPECT_TRUE(folders.count(folder))
             << inc.file << ":" << inc.line << " includes <" << inc.target << ">, which only "
             << "these folders may include: " << *folders.begin();
