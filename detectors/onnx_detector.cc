@@ -434,14 +434,19 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
 
     cv::Mat frame;
     const int img_w = source->width(), img_h = source->height();
+    int ended_at = -1;  // the frame a video shorter than an estimated count ends at
     for (int t = 0; t < T; ++t) {
-      if (!source->Next(&frame))
+      if (!source->Next(&frame)) {
+        // A recording's frame count is the longest video's as its container
+        // reports it: a camera that stopped earlier has empty frames after its
+        // end (said in the notes). A known count (synthetic trials) must be met.
+        if (input.num_frames_estimated) {
+          ended_at = t;
+          break;
+        }
         HB_THROW("onnx: camera '", rig[c].name(), "': ", video, " ends after ", t,
-                 " frames, but the trial has ", T, " (frame ", t, " cannot be read",
-                 input.num_frames_estimated
-                     ? "; the trial's frame count is the longest video's as its container reports it"
-                     : "",
-                 ")");
+                 " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
+      }
       if (tty && (t % 10 == 0 || t + 1 == T)) {
         std::fprintf(stderr, "\ronnx: camera %zu/%zu (%s) frame %d/%d ", c + 1, C,
                      rig[c].name().c_str(), t + 1, T);
@@ -504,7 +509,13 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
     run_batch();
     camera_notes.push_back(StrCat(rig[c].name(), ": ", from_box, " from the box detector, ",
                                   from_track, " tracked, ", no_box, " without a box, ", clamped,
-                                  " clamped to the image, ", outside, " outside it"));
+                                  " clamped to the image, ", outside, " outside it",
+                                  ended_at >= 0
+                                      ? StrCat("; ", video, " ends after ", ended_at,
+                                               " frames of the trial's ", T,
+                                               " (the longest video's count): frames ", ended_at,
+                                               "..", T - 1, " are empty")
+                                      : std::string()));
   }
   if (tty) std::fprintf(stderr, "\n");
   if (notes) {

@@ -421,6 +421,19 @@ TEST_F(OnnxBadInput, AVideoThatCannotBeOpenedOrEndsEarlyIsNamedWithTheFrame) {
                                            WriteBoxes(dir.File("b5.csv"), c.a, c.b));
   EXPECT_THAT(Error(five, 5), AllOf(HasSubstr(frames_), HasSubstr("ends after 3 frames"),
                                     HasSubstr("the trial has 5"), HasSubstr("frame 3")));
+  // A recording's count is the longest video's (estimated): a camera whose
+  // video is shorter has empty frames after its end, and the notes say so.
+  DetectorInput in = Input(rig, KeypointSet::Builtin("hand_21"), frames_, 5);
+  in.num_frames_estimated = true;
+  std::vector<std::string> notes;
+  const Observations2D obs = OnnxDetector(five).DetectWithNotes(in, &notes);
+  ASSERT_EQ(obs.num_frames(), 5);
+  EXPECT_FALSE(obs.at(2, 0, 0).IsMissing());
+  EXPECT_TRUE(obs.at(3, 0, 0).IsMissing());
+  EXPECT_TRUE(obs.at(4, 0, 0).IsMissing());
+  ASSERT_FALSE(notes.empty());
+  EXPECT_THAT(notes[0], AllOf(HasSubstr(frames_ + " ends after 3 frames of the trial's 5"),
+                              HasSubstr("frames 3..4 are empty")));
 }
 
 TEST_F(OnnxBadInput, ABoxOutsideTheImageIsSkippedAndCountedOrAnError) {
