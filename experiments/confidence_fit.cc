@@ -199,7 +199,7 @@ ConfidenceFitResult RunConfidenceFit(const std::string& real_config,
     s->input.ground_truth = &*s->trial.ground_truth;
     s->input.num_frames = s->trial.ground_truth->keypoints_in_world.num_frames();
     s->input.fps_hz = point.data.fps_hz;
-    s->input.seed = DetectionSeed(point, *t);
+    s->input.seed = t->detection_seed;
     const Observations2D run_obs = DetectOnTrial(point, *t, s->trial, plugins);
     const SyntheticDetections d = SyntheticErrorDetector(base).DetectWithDetails(s->input);
     if (!SamePixels(run_obs, d.observations) || Confidences(run_obs) != Confidences(d.observations))

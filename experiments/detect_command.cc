@@ -26,7 +26,7 @@ int DetectCommand(const std::string& config, const std::string& out_path, std::o
   for (const TaskSpec& t : expanded.tasks) {
     const ExperimentSpec& point = expanded.points[t.sweep_point];
     // Once per (trial, detector config): the tasks of every method share it.
-    if (!done.insert(DetectionsId(point, t)).second) continue;
+    if (!done.insert(t.detections_id).second) continue;
     const std::string label = DetectorLabel(t, has_sweep);
     Trial trial;
     StoredDetections e;

@@ -187,9 +187,9 @@ DetectorStatsReport ComputeDetectorStats(const ExperimentSpec& spec, const Plugi
   report.options = options;
   for (const TaskSpec& t : expanded.tasks) {
     const ExperimentSpec& point = expanded.points[t.sweep_point];
-    const std::string det_key = DetectionsId(point, t);
+    const std::string det_key = t.detections_id;
     if (!done.insert(det_key).second) continue;
-    auto& trial = trial_cache[TrialDataId(point, t)];
+    auto& trial = trial_cache[t.trial_data_id];
     if (!trial) trial = std::make_shared<Trial>(trials(point, t));
     const Observations2D obs = DetectOnTrial(point, t, *trial, plugins);
     TrialDetectorErrors e = ComputeTrialDetectorErrors(*trial, obs, point.data.fps_hz, options);

@@ -523,15 +523,15 @@ ExperimentSpec LoadExperiment(const std::string& path, const Plugins& plugins) {
 }
 
 namespace {
+
 std::string WithoutFinalNewline(std::string s) {
   while (!s.empty() && s.back() == '\n') s.pop_back();
   return s;
 }
-}  // namespace
 
-ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugins) {
-  ExpandedExperiment out;
-  // Cartesian product of the sweep, last axis fastest.
+// The experiment at each point of the sweep's cartesian product (last axis
+// fastest), with the points' labels.
+void ExpandSweep(const ExperimentSpec& spec, const Plugins& plugins, ExpandedExperiment* out) {
   size_t num_points = 1;
   for (const SweepAxis& a : spec.sweep) num_points *= a.values.size();
   if (num_points > 100000) HB_THROW(spec.file, ": the sweep has ", num_points, " points (max 100000)");
@@ -550,124 +550,170 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
       *Resolve(&root, axis) = axis.values[idx[a]];
       label += StrCat(label.empty() ? "" : ",", axis.path, "=", ScalarText(axis.values[idx[a]]));
     }
-    out.points.push_back(ParseOne(root, plugins, false));
-    out.points.back().file = spec.file;
-    out.point_labels.push_back(label);
+    out->points.push_back(ParseOne(root, plugins, false));
+    out->points.back().file = spec.file;
+    out->point_labels.push_back(label);
   }
-  // Model files are part of a task's identity: editing them invalidates results.
-  for (size_t p = 0; p < out.points.size(); ++p) {
-    const ExperimentSpec& point = out.points[p];
-    const DataOptions& d = point.data;
-    std::string model_hash, map_hash;
-    try {
-      model_hash = FileHash(point.model, point.file);
-      if (!point.marker_map.empty()) map_hash = FileHash(point.marker_map, point.file);
-    } catch (const Error& e) {
-      const ConfigNode* m = point.root.Find("model");
-      HB_THROW(m ? m->Where() : point.file, ": ", e.what());
-    }
-    // Trials: subject x task x k for synthetic data; one per directory for
-    // recordings (subject = trial id, task "recording").
-    struct TrialRef {
-      std::string subject, task, id;
-      int k;
-    };
-    std::vector<TrialRef> trial_refs;
-    if (d.source == "recordings") {
-      for (const std::string& id : RecordingTrialIds(d))
-        trial_refs.push_back({id, "recording", id, 1});
-    } else {
-      for (int s = 1; s <= d.subjects; ++s) {
-        char subject[16];
-        std::snprintf(subject, sizeof(subject), "s%02d", s);
-        for (const std::string& task : d.tasks)
-          for (int k = 1; k <= d.trials_per_subject; ++k)
-            trial_refs.push_back({subject, task, StrCat(subject, "_", task, "_", k), k});
-      }
-    }
-    // Detectors that read files (model weights, detection files): the
-    // contents of those files join the detections' key, per trial (the files
-    // of a recording are in its directory; docs/detectors.md "The files a
-    // detector reads are part of its detections' key"). Each file is read
-    // once per expansion.
-    ResourceHashCache resource_cache;
-    std::vector<std::unique_ptr<Detector>> reader(point.detectors.size());
+}
+
+struct TrialRef {
+  std::string subject, task, id;
+  int k;
+};
+
+// Trials: subject x task x k for synthetic data; one per directory for
+// recordings (subject = trial id, task "recording").
+std::vector<TrialRef> TrialRefs(const DataOptions& d) {
+  std::vector<TrialRef> refs;
+  if (d.source == "recordings") {
+    for (const std::string& id : RecordingTrialIds(d)) refs.push_back({id, "recording", id, 1});
+    return refs;
+  }
+  for (int s = 1; s <= d.subjects; ++s) {
+    char subject[16];
+    std::snprintf(subject, sizeof(subject), "s%02d", s);
+    for (const std::string& task : d.tasks)
+      for (int k = 1; k <= d.trials_per_subject; ++k)
+        refs.push_back({subject, task, StrCat(subject, "_", task, "_", k), k});
+  }
+  return refs;
+}
+
+// What a sweep point's tasks share: the model files' hashes (editing a model
+// invalidates its results).
+struct PointHashes {
+  std::string model, marker_map;
+};
+
+PointHashes HashPointFiles(const ExperimentSpec& point) {
+  PointHashes h;
+  try {
+    h.model = FileHash(point.model, point.file);
+    if (!point.marker_map.empty()) h.marker_map = FileHash(point.marker_map, point.file);
+  } catch (const Error& e) {
+    const ConfigNode* m = point.root.Find("model");
+    HB_THROW(m ? m->Where() : point.file, ": ", e.what());
+  }
+  return h;
+}
+
+// One task: its configs, each a prefix of the next (trial data, detections,
+// the whole effective config), and the ids and seed built from them.
+// `resources_hash` is the content hash of the files the detector reads, or
+// nullptr for a detector that reads none (its tasks' ids are as before there
+// were resource hashes).
+TaskSpec MakeTask(const ExperimentSpec& point, int p, const std::string& label,
+                  const TrialRef& ref, const PluginEntry& det, const std::string* resources_hash,
+                  const PluginEntry& method, const PointHashes& hashes) {
+  TaskSpec t;
+  t.sweep_point = p;
+  t.sweep_label = label;
+  t.subject = ref.subject;
+  t.task = ref.task;
+  t.trial_index = ref.k;
+  t.trial_id = ref.id;
+  t.detector = &det;
+  t.method = &method;
+  ConfigNode cfg = ConfigNode::Map();
+  cfg.Set("experiment", ConfigNode::Scalar(point.name));
+  cfg.Set("seed", ConfigNode::Scalar(std::to_string(point.seed)));
+  cfg.Set("data", DataConfig(point.data));
+  cfg.Set("model", ConfigNode::Scalar(point.model));
+  cfg.Set("model_hash", ConfigNode::Scalar(hashes.model));
+  if (!point.marker_map.empty()) cfg.Set("marker_map_hash", ConfigNode::Scalar(hashes.marker_map));
+  cfg.Set("marker_map", ConfigNode::Scalar(point.marker_map));
+  cfg.Set("trial", ConfigNode::Scalar(t.trial_id));
+  t.trial_data_config = WithoutFinalNewline(cfg.ToYaml());
+  ConfigNode dn = det.effective;
+  {
+    ConfigNode seed_key = dn;
+    seed_key.Set("plugin", ConfigNode::Scalar(det.plugin));
+    t.detection_seed_config = WithoutFinalNewline(seed_key.ToYaml());
+  }
+  dn.Set("name", ConfigNode::Scalar(det.name));
+  dn.Set("plugin", ConfigNode::Scalar(det.plugin));
+  cfg.Set("detector", dn);
+  if (resources_hash) cfg.Set("detector_resources_hash", ConfigNode::Scalar(*resources_hash));
+  t.detections_config = WithoutFinalNewline(cfg.ToYaml());
+  ConfigNode mn = method.effective;
+  mn.Set("name", ConfigNode::Scalar(method.name));
+  mn.Set("plugin", ConfigNode::Scalar(method.plugin));
+  cfg.Set("method", mn);
+  cfg.Set("metrics", MetricsOptions::Fields().Dump(point.metrics));
+  t.effective_config = cfg.ToYaml();
+  t.id = StableId(t.effective_config);
+  t.trial_data_id = StableId(t.trial_data_config);
+  t.detections_id = StableId(t.detections_config);
+  t.detection_seed =
+      DeriveSeed(DeriveSeed(point.seed, t.trial_id), StableId(t.detection_seed_config));
+  return t;
+}
+
+// Per trial, the content hash of the files each detector that reads files
+// reads (model weights, detection files: the contents join the detections'
+// key; docs/detectors.md "The files a detector reads are part of its
+// detections' key"). A recording's rig and directory are passed when they can
+// be read now (an absent recording hashes its paths as missing, and its tasks
+// fail when they run). Each file is read once per expansion.
+class ResourceHasher {
+ public:
+  ResourceHasher(const ExperimentSpec& point, const Plugins& plugins)
+      : point_(point), config_dir_(ExperimentConfigDir(point)), readers_(point.detectors.size()) {
     for (size_t i = 0; i < point.detectors.size(); ++i) {
       auto det = plugins.detectors.Create(point.detectors[i].plugin, point.detectors[i].options);
-      if (det->ReadsFiles()) reader[i] = std::move(det);
+      if (det->ReadsFiles()) readers_[i] = std::move(det);
     }
-    const std::string config_dir = ExperimentConfigDir(point);
-    for (const TrialRef& ref : trial_refs) {
-      // What ResourcePaths gets: the recording's rig and directory when they
-      // can be read now (an absent recording hashes its paths as missing,
-      // and its tasks fail when they run).
-      std::optional<Rig> rig;
-      std::string trial_dir;
-      bool rig_tried = false;
-      auto resources_hash = [&](const Detector& det) {
-        if (!rig_tried && d.source == "recordings") {
-          rig_tried = true;
-          try {
-            trial_dir = RecordingTrialDir(point, ref.id);
-            rig = LoadRecordingRig(point, ref.id);
-          } catch (const Error&) {
-          }
+  }
+  bool ReadsFiles(size_t detector) const { return readers_[detector] != nullptr; }
+  std::string Hash(size_t detector, const std::string& trial_id) {
+    if (trial_id != trial_id_) {
+      trial_id_ = trial_id;
+      rig_.reset();
+      trial_dir_.clear();
+      if (point_.data.source == "recordings") {
+        try {
+          trial_dir_ = RecordingTrialDir(point_, trial_id);
+          rig_ = LoadRecordingRig(point_, trial_id);
+        } catch (const Error&) {
         }
-        DetectorInput in;
-        in.rig = rig ? &*rig : nullptr;
-        in.trial_id = ref.id;
-        in.source_path = trial_dir;
-        in.config_dir = config_dir;
-        return ResourceHashHex(det.ResourcePaths(in), &resource_cache);
-      };
-      const std::string& subject = ref.subject;
-      const std::string& task = ref.task;
-      const int k = ref.k;
+      }
+    }
+    DetectorInput in;
+    in.rig = rig_ ? &*rig_ : nullptr;
+    in.trial_id = trial_id;
+    in.source_path = trial_dir_;
+    in.config_dir = config_dir_;
+    return ResourceHashHex(readers_[detector]->ResourcePaths(in), &cache_);
+  }
+
+ private:
+  const ExperimentSpec& point_;
+  std::string config_dir_;
+  std::vector<std::unique_ptr<Detector>> readers_;
+  ResourceHashCache cache_;
+  std::string trial_id_;
+  std::optional<Rig> rig_;
+  std::string trial_dir_;
+};
+
+}  // namespace
+
+ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugins) {
+  ExpandedExperiment out;
+  ExpandSweep(spec, plugins, &out);
+  for (size_t p = 0; p < out.points.size(); ++p) {
+    const ExperimentSpec& point = out.points[p];
+    const PointHashes hashes = HashPointFiles(point);
+    ResourceHasher resources(point, plugins);
+    for (const TrialRef& ref : TrialRefs(point.data)) {
       for (size_t di = 0; di < point.detectors.size(); ++di) {
-        const PluginEntry& det = point.detectors[di];
-        const std::string det_resources = reader[di] ? resources_hash(*reader[di]) : "";
-        for (const PluginEntry& method : point.methods) {
-          TaskSpec t;
-          t.sweep_point = static_cast<int>(p);
-          t.sweep_label = out.point_labels[p];
-          t.subject = subject;
-          t.task = task;
-          t.trial_index = k;
-          t.trial_id = ref.id;
-          t.detector = &det;
-          t.method = &method;
-          ConfigNode cfg = ConfigNode::Map();
-          cfg.Set("experiment", ConfigNode::Scalar(point.name));
-          cfg.Set("seed", ConfigNode::Scalar(std::to_string(point.seed)));
-          cfg.Set("data", DataConfig(d));
-          cfg.Set("model", ConfigNode::Scalar(point.model));
-          cfg.Set("model_hash", ConfigNode::Scalar(model_hash));
-          if (!point.marker_map.empty())
-            cfg.Set("marker_map_hash", ConfigNode::Scalar(map_hash));
-          cfg.Set("marker_map", ConfigNode::Scalar(point.marker_map));
-          cfg.Set("trial", ConfigNode::Scalar(t.trial_id));
-          t.trial_data_config = WithoutFinalNewline(cfg.ToYaml());
-          ConfigNode dn = det.effective;
-          {
-            ConfigNode seed_key = dn;
-            seed_key.Set("plugin", ConfigNode::Scalar(det.plugin));
-            t.detection_seed_config = WithoutFinalNewline(seed_key.ToYaml());
-          }
-          dn.Set("name", ConfigNode::Scalar(det.name));
-          dn.Set("plugin", ConfigNode::Scalar(det.plugin));
-          cfg.Set("detector", dn);
-          // Only for detectors that read files: the other tasks' ids are as before.
-          if (reader[di]) cfg.Set("detector_resources_hash", ConfigNode::Scalar(det_resources));
-          t.detections_config = WithoutFinalNewline(cfg.ToYaml());
-          ConfigNode mn = method.effective;
-          mn.Set("name", ConfigNode::Scalar(method.name));
-          mn.Set("plugin", ConfigNode::Scalar(method.plugin));
-          cfg.Set("method", mn);
-          cfg.Set("metrics", MetricsOptions::Fields().Dump(point.metrics));
-          t.effective_config = cfg.ToYaml();
-          t.id = StableId(t.effective_config);
-          out.tasks.push_back(std::move(t));
-        }
+        std::optional<std::string> resources_hash;
+        if (resources.ReadsFiles(di)) resources_hash = resources.Hash(di, ref.id);
+        for (const PluginEntry& method : point.methods)
+          out.tasks.push_back(MakeTask(point, static_cast<int>(p), out.point_labels[p], ref,
+                                       point.detectors[di],
+                                       resources_hash ? &*resources_hash : nullptr, method,
+                                       hashes));
       }
     }
   }

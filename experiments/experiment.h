@@ -143,6 +143,15 @@ struct TaskSpec {
   // random numbers across sweep points of data options, e.g. the realism
   // factors, and across experiments with more subjects).
   std::string detection_seed_config;
+  // Built from the configs above by ExpandTasks (16 hex digits each, like
+  // `id`): the identity of the trial's data, and of its detections (the data
+  // file OUT/data/<detections_id>.h5 and the caches of a run).
+  std::string trial_data_id;
+  std::string detections_id;
+  // The detector's seed (DetectorInput::seed): from (experiment seed, trial
+  // id, detection_seed_config), not from its label or the data block
+  // (docs/running.md "Determinism").
+  uint64_t detection_seed = 0;
 };
 
 // The experiment at each sweep point (one element when there is no sweep).

@@ -177,8 +177,8 @@ void SynthCommand(const std::string& config, const std::string& out_path,
     std::set<std::string> done_trials, done_detections;
     for (const TaskSpec& t : expanded.tasks) {
       const ExperimentSpec& point = expanded.points[t.sweep_point];
-      const std::string trial_key = TrialDataId(point, t);
-      const std::string det_key = DetectionsId(point, t);
+      const std::string trial_key = t.trial_data_id;
+      const std::string det_key = t.detections_id;
       if (done_detections.count(det_key)) continue;
       Trial trial = trials(point, t);
       if (!rig_written) {

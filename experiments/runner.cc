@@ -20,8 +20,7 @@
 #include "experiments/detector_stats_commands.h"
 #include "experiments/effective_config.h"
 #include "experiments/recordings_source.h"
-#include "results/detector_metrics.h"
-#include "results/metrics.h"
+#include "results/task_metrics.h"
 
 namespace hb {
 
@@ -127,7 +126,7 @@ class OnceCache {
   std::map<std::string, std::shared_future<std::shared_ptr<const Entry>>> entries_;
 };
 
-// Trials and detections, by DetectionsId.
+// Trials and detections, by TaskSpec::detections_id.
 struct DataEntry {
   Trial trial;            // rig, keypoints, ground truth + this detector's detections
   std::string detector;   // detector label
@@ -138,13 +137,7 @@ struct DataEntry {
 };
 using DataCache = OnceCache<DataEntry>;
 
-// A (trial, detector)'s detector metrics: they depend on the detections and
-// the metrics options only, not on the method, so the tasks of every method
-// share them (DetectorMetricsKey).
-struct DetectorMetricsEntry {
-  std::vector<std::pair<std::string, double>> metrics;
-  std::vector<std::string> notes;
-};
+// Detector metrics by DetectorMetricsKey: shared by the tasks of every method.
 using DetectorMetricsCache = OnceCache<DetectorMetricsEntry>;
 
 // The methods' shared intermediates (core/plugins.h IntermediateCache), one
@@ -175,153 +168,6 @@ class ScopedIntermediates : public IntermediateCache {
   const Rig* rig_;
   const KinematicModel* model_;
 };
-
-std::string DetectorMetricsKey(const std::string& data_id, const MetricsOptions& m) {
-  return StrCat(data_id, "|", m.detector_metrics, "|",
-                Join([&] {
-                  std::vector<std::string> t;
-                  for (double d : m.pck_thresholds_px) t.push_back(FormatDouble(d));
-                  return t;
-                }(), ","),
-                "|", FormatDouble(m.pck_auc_max_px), "|", FormatDouble(m.detector_gross_px), "|",
-                m.detector_confidence_bins);
-}
-
-// The detector metrics of one (trial, detector) as `metrics.detector_metrics`
-// says (docs/metrics.md "Detector metrics"): against the ground truth, or
-// the leave-one-camera-out agreement through robust_triangulation (one
-// triangulation per camera), or none. What could not be computed is noted.
-DetectorMetricsEntry ComputeDetectorMetricsEntry(const MetricsOptions& m, const Trial& trial,
-                                                 const Observations2D& obs) {
-  DetectorMetricsEntry out;
-  if (m.detector_metrics == "off") return out;
-  DetectorMetricsOptions o;
-  o.pck_thresholds_px = m.pck_thresholds_px;
-  o.auc_max_px = m.pck_auc_max_px;
-  o.gross_px = m.detector_gross_px;
-  o.confidence_bins = m.detector_confidence_bins;
-  const bool truth = m.detector_metrics == "ground_truth" ||
-                     (m.detector_metrics == "auto" && trial.ground_truth.has_value());
-  DetectorMetricsInput input;
-  if (truth) {
-    if (!trial.ground_truth) {
-      out.notes.push_back(
-          "detector metrics: none (metrics.detector_metrics: ground_truth, and the trial has no "
-          "ground truth)");
-      return out;
-    }
-    input = GroundTruthMetricsInput(trial.rig, obs, *trial.ground_truth);
-  } else {
-    if (trial.rig.size() < 3) {
-      out.notes.push_back(StrCat(
-          "detector metrics: none (agreement needs at least 3 cameras, the rig has ",
-          trial.rig.size(), ")"));
-      return out;
-    }
-    static const std::vector<uint8_t> kNoFlags;
-    input = AgreementMetricsInput(trial.rig, obs, RobustTriangulatePoints, AgreementOptions{},
-                                  trial.ground_truth ? trial.ground_truth->occluded : kNoFlags);
-  }
-  AppendDetectorMetrics(ComputeDetectorMetrics(input, obs.keypoints(), o), &out.metrics,
-                        &out.notes);
-  return out;
-}
-
-GeometricConsistencyOptions GcOptions(const MetricsOptions& m) { return m.Gc(); }
-
-std::string MetricName(const std::string& prefix, double d_px) {
-  return StrCat(prefix, "_", FormatDouble(d_px), "px");
-}
-
-// Computes a task's metrics from its reconstruction (and, when the trial has
-// it, ground truth). Metrics that cannot be computed are left out and
-// explained in the notes.
-void ComputeMetrics(const ExperimentSpec& point, const Trial& trial, const Observations2D& obs,
-                    const Reconstruction& rec, TaskRecord* record) {
-  const GeometricConsistencyResult gc =
-      GeometricConsistency(trial.rig, obs, rec, GcOptions(point.metrics));
-  if (gc.status == MetricStatus::kOk) {
-    for (size_t i = 0; i < gc.thresholds_px.size(); ++i)
-      record->metrics.emplace_back(MetricName("gc", gc.thresholds_px[i]), gc.values[i]);
-    record->gc_curve_thresholds_px = gc.curve_thresholds_px;
-    record->gc_curve = gc.curve;
-  }
-  record->notes.push_back("gc: " + gc.counts.ToString());
-  const PixelMpjpeOptions po = point.metrics.PixelMpjpe();
-  const PixelMpjpeResult pm = PixelDerivedMpjpe(trial.rig, obs, rec, po);
-  if (pm.status == MetricStatus::kOk) record->metrics.emplace_back("pixel_mpjpe_mm", pm.median_mm);
-  record->notes.push_back("pixel_mpjpe: " + pm.counts.ToString());
-  if (trial.ground_truth) {
-    const Points3D& truth = trial.ground_truth->keypoints_in_world;
-    const PositionErrorResult hand = Mpjpe(trial.keypoints, rec, truth, "hand");
-    if (hand.status == MetricStatus::kOk)
-      record->metrics.emplace_back("true_mpjpe_hand_mm", hand.mean_mm);
-    record->notes.push_back("true_mpjpe_hand: " + hand.counts.ToString());
-    const PositionErrorResult all = Mpjpe(trial.keypoints, rec, truth, "all");
-    if (all.status == MetricStatus::kOk)
-      record->metrics.emplace_back("true_mpjpe_all_mm", all.mean_mm);
-    const PositionErrorResult pa = ProcrustesMpjpe(trial.keypoints, rec, truth, "hand");
-    if (pa.status == MetricStatus::kOk)
-      record->metrics.emplace_back("procrustes_mpjpe_hand_mm", pa.mean_mm);
-    // Model-based methods: joint angles and scales against the ground truth's.
-    if (!rec.joint_names.empty()) {
-      // Hinge coordinates only (by kind; JointAngleRmse): the free root's
-      // position and rotation vector are poses, not joint angles.
-      const JointAngleResult ja = JointAngleRmse(rec, *trial.ground_truth);
-      if (ja.status == MetricStatus::kOk) {
-        record->metrics.emplace_back("joint_angle_rmse_deg", ja.rmse_deg);
-        for (const JointGroupError& g : ja.groups)
-          if (g.status == MetricStatus::kOk)
-            record->metrics.emplace_back("joint_angle_rmse_" + g.name + "_deg", g.rmse_deg);
-      }
-      record->notes.push_back("joint_angle_rmse: " + ja.counts.ToString() + "; " + ja.selection);
-    }
-    if (!rec.scale_group_names.empty()) {
-      const ScaleErrorResult se = ScaleError(rec, *trial.ground_truth);
-      if (se.status == MetricStatus::kOk)
-        record->metrics.emplace_back("scale_error_pct", se.mean_abs_error_percent);
-      record->notes.push_back("scale_error: " + se.counts.ToString());
-    }
-  }
-  const JitterResult jitter =
-      TemporalJitter(trial.keypoints, rec.keypoints_in_world, obs.timestamps_s(), "hand");
-  if (jitter.status == MetricStatus::kOk)
-    record->metrics.emplace_back("jitter_rms_hand_m_s2", jitter.rms_acceleration_m_s2);
-  record->notes.push_back("jitter_hand: " + jitter.counts.ToString());
-}
-
-// Held-out-camera consistency: refit without each camera, GC on that camera.
-void HeldOutMetrics(const ExperimentSpec& point, const Trial& trial, const Observations2D& obs,
-                    const Method& method, const MethodInput& base, TaskRecord* record) {
-  const size_t C = trial.rig.size();
-  std::vector<double> sums(point.metrics.gc_thresholds_px.size(), 0.0);
-  int cameras = 0;
-  for (size_t c = 0; c < C; ++c) {
-    std::vector<int> keep;
-    for (size_t k = 0; k < C; ++k)
-      if (k != c) keep.push_back(static_cast<int>(k));
-    const Rig rig = trial.rig.Without(c);
-    const Observations2D sub = obs.SelectCameras(keep);
-    MethodInput in = base;
-    in.rig = &rig;
-    in.observations = &sub;
-    const Reconstruction rec = method.Reconstruct(in);
-    const GeometricConsistencyResult gc =
-        HeldOutCameraConsistency(trial.rig, obs, rec, static_cast<int>(c), GcOptions(point.metrics));
-    if (gc.status != MetricStatus::kOk) {
-      record->notes.push_back(StrCat("held-out camera ", trial.rig[c].name(), ": ",
-                                     gc.counts.ToString()));
-      continue;
-    }
-    ++cameras;
-    for (size_t i = 0; i < sums.size(); ++i) sums[i] += gc.values[i];
-  }
-  if (cameras == 0) return;
-  for (size_t i = 0; i < sums.size(); ++i)
-    record->metrics.emplace_back(MetricName("heldout_gc", point.metrics.gc_thresholds_px[i]),
-                                 sums[i] / cameras);
-  record->notes.push_back(StrCat("held-out gc: mean over ", cameras, " of ", C, " cameras"));
-}
 
 // Formats seconds as m:ss.
 std::string Clock2(double s) {
@@ -359,23 +205,6 @@ void AtomicWrite(const std::string& final_path, const std::function<void(ResultF
 }
 
 
-std::string TrialDataId(const ExperimentSpec& point, const TaskSpec& task) {
-  (void)point;
-  // Everything but the detector and method: the data, model and trial.
-  return StableId(task.trial_data_config);
-}
-
-std::string DetectionsConfig(const TaskSpec& task) { return task.detections_config; }
-
-std::string DetectionsId(const ExperimentSpec& point, const TaskSpec& task) {
-  (void)point;
-  return StableId(DetectionsConfig(task));
-}
-
-uint64_t DetectionSeed(const ExperimentSpec& point, const TaskSpec& task) {
-  return DeriveSeed(DeriveSeed(point.seed, task.trial_id), StableId(task.detection_seed_config));
-}
-
 Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, const Trial& trial,
                              const Plugins& plugins, std::vector<std::string>* notes) {
   auto detector = plugins.detectors.Create(task.detector->plugin, task.detector->options);
@@ -391,7 +220,7 @@ Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, 
   in.video_paths = trial.video_paths;
   in.config_dir = ExperimentConfigDir(point);
   if (point.data.source == "recordings") in.source_path = RecordingTrialDir(point, task.trial_id);
-  in.seed = DetectionSeed(point, task);
+  in.seed = task.detection_seed;
   std::vector<std::string> detector_notes;
   Observations2D obs = detector->DetectWithNotes(in, &detector_notes);
   if (notes) *notes = std::move(detector_notes);
@@ -403,6 +232,279 @@ std::string DetectorLabel(const TaskSpec& task, bool has_sweep) {
   return has_sweep ? StrCat(task.detector->name, "@p", task.sweep_point) : task.detector->name;
 }
 
+namespace {
+
+// Which tasks of the shard to run: those without a matching "ok" result.
+// Failed tasks are retried (a fixed bug or a transient error may pass now);
+// unusable result files are said and redone.
+std::vector<const TaskSpec*> PlanTasks(const std::vector<TaskSpec>& tasks,
+                                       const std::string& out_dir, RunSummary* summary,
+                                       std::ostream& log) {
+  std::vector<const TaskSpec*> todo;
+  for (const TaskSpec& t : tasks) {
+    std::string detail;
+    switch (ProbeTaskFile(TaskPath(out_dir, t.id), t, &detail)) {
+      case TaskState::kOk: ++summary->skipped; break;
+      case TaskState::kFailed: todo.push_back(&t); break;
+      case TaskState::kCorrupt:
+        log << "task " << t.id << ": result file unusable (" << detail << "); running it again\n";
+        ++summary->redone;
+        todo.push_back(&t);
+        break;
+      case TaskState::kMissing: todo.push_back(&t); break;
+    }
+  }
+  return todo;
+}
+
+// What the tasks of one run share: its inputs and the caches filled by
+// whichever task needs an entry first.
+struct RunContext {
+  const ExpandedExperiment& expanded;
+  const Plugins& plugins;
+  const TrialSource& trials;
+  const ModelSource& models;
+  const RunOptions& options;
+  bool has_sweep = false;
+  DataCache data;
+  DetectorMetricsCache detector_metrics;
+  IntermediateStore intermediates;
+  std::mutex model_mutex;
+  std::map<int, std::shared_ptr<const KinematicModel>> model_cache;
+
+  std::shared_ptr<const KinematicModel> Model(const TaskSpec& t) {
+    if (!models)
+      HB_THROW("method '", t.method->name, "' needs a kinematic model, and none is configured");
+    std::lock_guard<std::mutex> lock(model_mutex);
+    auto& m = model_cache[t.sweep_point];
+    if (!m) m = models(expanded.points[t.sweep_point]);
+    return m;
+  }
+};
+
+// A task's trial and detections: read back from OUT/data/<detections id>.h5
+// when it holds them for this config, else made (trial source, then
+// detector) and written there. Shared by the tasks of every method.
+std::shared_ptr<const DataEntry> LoadTaskData(RunContext& run, const TaskSpec& t,
+                                              const std::string& label) {
+  return run.data.Get(t.detections_id, [&] {
+    const ExperimentSpec& point = run.expanded.points[t.sweep_point];
+    const std::string path = DataPath(run.options.out_dir, t.detections_id);
+    auto entry = std::make_shared<DataEntry>();
+    entry->detector = label;
+    std::error_code ec;
+    if (fs::exists(path, ec)) {
+      try {
+        const ResultFile f = ResultFile::Open(path);
+        // One detector per data file; its label is the one of the task that
+        // made it (tasks of other sweep points share the file when only a
+        // method option is swept).
+        if (f.ReadMeta().config_yaml == t.detections_config) {
+          entry->trial = f.ReadTrial(t.trial_id);
+          if (entry->trial.observations.size() == 1) {
+            entry->detector = entry->trial.observations.begin()->first;
+            entry->detector_notes = f.ReadDetectionNotes(t.trial_id, entry->detector);
+            entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
+            return std::shared_ptr<const DataEntry>(entry);
+          }
+        }
+      } catch (const Error&) {
+        // Unreadable: regenerate below.
+      }
+    }
+    entry->trial = run.trials(point, t);
+    entry->trial.observations.clear();
+    entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
+    Observations2D obs = DetectOnTrial(point, t, entry->trial, run.plugins, &entry->detector_notes);
+    entry->trial.observations.emplace(label, std::move(obs));
+    AtomicWrite(path, [&](ResultFile& f) {
+      f.WriteMeta({t.detections_config, point.seed, CodeVersion(), DependencyVersions(), "data"});
+      f.WriteRig(entry->trial.rig);
+      f.WriteTrial(entry->trial);
+      f.WriteTrialDataHash(t.trial_id, entry->trial_data_hash);
+      f.WriteDetectionNotes(t.trial_id, label, entry->detector_notes);
+    });
+    return std::shared_ptr<const DataEntry>(entry);
+  });
+}
+
+// The record of a task before it runs: who it is.
+TaskRecord NewRecord(const TaskSpec& t, bool has_sweep) {
+  TaskRecord record;
+  record.id = t.id;
+  record.trial_id = t.trial_id;
+  record.subject = t.subject;
+  record.task = t.task;
+  record.detector = DetectorLabel(t, has_sweep);
+  record.method = t.method->name;
+  record.sweep_point = t.sweep_point;
+  record.sweep_label = t.sweep_label;
+  record.config_yaml = t.effective_config;
+  return record;
+}
+
+// The method's solves: counted, and not converged either noted or (with
+// metrics.require_convergence) an error.
+void RecordConvergence(const ExperimentSpec& point, const TaskSpec& t, const Reconstruction& rec,
+                       TaskRecord* record) {
+  record->solves = rec.summary.solves;
+  record->solves_not_converged = rec.summary.solves_not_converged;
+  if (rec.summary.solves_not_converged == 0) return;
+  const std::string what =
+      StrCat(rec.summary.solves_not_converged, " of ", rec.summary.solves, " solves of method '",
+             t.method->name, "' stopped without meeting their convergence test");
+  if (point.metrics.require_convergence)
+    HB_THROW("did not converge: ", what, " (metrics.require_convergence: true)");
+  record->notes.push_back("not converged: " + what);
+}
+
+// Runs one task: its data, its method, its metrics. Returns its record, with
+// status "failed" and the error when anything fails (the reconstruction is
+// then empty).
+TaskRecord RunTask(RunContext& run, const TaskSpec& t, std::optional<Reconstruction>* rec) {
+  const ExperimentSpec& point = run.expanded.points[t.sweep_point];
+  TaskRecord record = NewRecord(t, run.has_sweep);
+  const auto task_start = Clock::now();
+  try {
+    const auto data = LoadTaskData(run, t, record.detector);
+    const Trial& trial = data->trial;
+    record.trial_data_hash = data->trial_data_hash;
+    const Observations2D& obs = trial.observations.at(data->detector);
+    for (const std::string& n : data->detector_notes) record.notes.push_back("detector: " + n);
+    auto method = run.plugins.methods.Create(t.method->plugin, t.method->options);
+    MethodInput in;
+    in.observations = &obs;
+    in.rig = &trial.rig;
+    in.seed = DeriveSeed(DeriveSeed(point.seed, t.trial_id), t.id);
+    std::shared_ptr<const KinematicModel> model;
+    if (method->NeedsModel()) model = run.Model(t);
+    in.model = model.get();
+    ScopedIntermediates scope(&run.intermediates,
+                              StrCat(t.detections_id, "|model of sweep point ", t.sweep_point),
+                              &obs, &trial.rig, in.model);
+    in.intermediates = &scope;
+    if (point.data.source == "recordings")
+      for (const std::string& w : RecordingWarnings(point, t.trial_id))
+        record.notes.push_back("warning: " + w);
+    *rec = method->Reconstruct(in);
+    RecordConvergence(point, t, **rec, &record);
+    const std::string determinacy = DeterminacySummary(**rec);
+    if (!determinacy.empty()) record.notes.push_back("observability: " + determinacy);
+    const GroundTruth* truth = trial.ground_truth ? &*trial.ground_truth : nullptr;
+    AppendTaskMetrics(point.metrics, trial.rig, trial.keypoints, obs, **rec, truth, &record);
+    const auto det = run.detector_metrics.Get(DetectorMetricsKey(t.detections_id, point.metrics), [&] {
+      return std::make_shared<const DetectorMetricsEntry>(ComputeDetectorMetricsEntry(
+          point.metrics, trial.rig, obs, truth, RobustTriangulatePoints));
+    });
+    record.metrics.insert(record.metrics.end(), det->metrics.begin(), det->metrics.end());
+    record.notes.insert(record.notes.end(), det->notes.begin(), det->notes.end());
+    if (point.metrics.held_out_camera)
+      AppendHeldOutMetrics(point.metrics, trial.rig, obs,
+                           [&](const Rig& rig, const Observations2D& sub) {
+                             MethodInput held = in;
+                             held.rig = &rig;
+                             held.observations = &sub;
+                             return method->Reconstruct(held);
+                           },
+                           &record);
+    record.status = "ok";
+  } catch (const Error& e) {
+    record.status = "failed";
+    record.error = e.what();
+    rec->reset();
+  } catch (const std::exception& e) {
+    record.status = "failed";
+    record.error = StrCat("internal error: ", e.what());
+    rec->reset();
+  }
+  record.wall_seconds = std::chrono::duration<double>(Clock::now() - task_start).count();
+  return record;
+}
+
+// The task's result file: its record and, when it succeeded, the reconstruction.
+void WriteTaskResult(const RunContext& run, const TaskSpec& t, const TaskRecord& record,
+                     const std::optional<Reconstruction>& rec) {
+  AtomicWrite(TaskPath(run.options.out_dir, t.id), [&](ResultFile& f) {
+    f.WriteMeta({t.effective_config, run.expanded.points[t.sweep_point].seed, CodeVersion(),
+                 DependencyVersions(), "task"});
+    f.WriteTaskRecord(record);
+    if (rec) f.WriteReconstruction(t.trial_id, record.detector, record.method, *rec);
+  });
+}
+
+// Progress of a run: a bar with the remaining time on a terminal, one line
+// per task otherwise; failures always.
+class Progress {
+ public:
+  Progress(size_t total, bool enabled, std::ostream& log)
+      : total_(total), enabled_(enabled), tty_(enabled && isatty(fileno(stderr))), log_(log),
+        start_(Clock::now()) {}
+  ~Progress() {
+    if (tty_) std::fprintf(stderr, "\n");
+  }
+  void Done(const TaskSpec& t, const TaskRecord& r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int n = ++done_;
+    if (r.status != "ok") ++failed_;
+    const double elapsed = Elapsed();
+    const double remaining = elapsed / n * (total_ - n);
+    if (r.status != "ok")
+      log_ << (tty_ ? "\r\033[K" : "") << "task " << t.id << " (" << t.trial_id << " "
+           << r.detector << " " << r.method << ") failed: " << r.error << "\n";
+    if (tty_) {
+      const int width = 30;
+      const int filled = static_cast<int>(width * n / total_);
+      std::fprintf(stderr, "\r[%s%s] %d/%zu tasks, %d failed, elapsed %s, remaining ~%s ",
+                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(), n,
+                   total_, failed_, Clock2(elapsed).c_str(), Clock2(remaining).c_str());
+      std::fflush(stderr);
+    } else if (enabled_) {
+      log_ << "[" << n << "/" << total_ << "] " << t.trial_id << " " << r.detector << " "
+           << r.method << ": " << r.status << " ("
+           << FormatDouble(std::round(r.wall_seconds * 100) / 100) << " s)\n";
+    }
+  }
+  int done() const { return done_; }
+  int failed() const { return failed_; }
+  double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+ private:
+  const size_t total_;
+  const bool enabled_, tty_;
+  std::ostream& log_;
+  const Clock::time_point start_;
+  std::mutex mutex_;
+  int done_ = 0, failed_ = 0;
+};
+
+// Runs `run_one` on each of `n` items with `jobs` worker threads pulling them
+// in order. The first exception ends the run (after the running items) and is
+// rethrown.
+void RunInWorkers(size_t n, int jobs, const std::function<void(size_t)>& run_one) {
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> workers;
+  std::exception_ptr fatal;
+  std::mutex fatal_mutex;
+  const int n_workers = std::min<int>(jobs, std::max<size_t>(n, 1));
+  for (int w = 0; w < n_workers; ++w) {
+    workers.emplace_back([&] {
+      for (size_t i = next++; i < n; i = next++) {
+        try {
+          run_one(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(fatal_mutex);
+          if (!fatal) fatal = std::current_exception();
+          next = n;
+        }
+      }
+    });
+  }
+  for (std::thread& w : workers) w.join();
+  if (fatal) std::rethrow_exception(fatal);
+}
+
+}  // namespace
+
 RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
                          const TrialSource& trials, const ModelSource& models,
                          const RunOptions& options, std::ostream& log) {
@@ -410,223 +512,40 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
   const ExpandedExperiment expanded = ExpandTasks(spec, plugins);
   const std::vector<TaskSpec> tasks =
       ShardTasks(expanded.tasks, options.shard_k, options.shard_n);
-  const bool has_sweep = !spec.sweep.empty();
   EnsureWritableDir(options.out_dir + "/tasks");
   EnsureWritableDir(options.out_dir + "/data");
 
   RunSummary summary;
   summary.total = static_cast<int>(tasks.size());
-  // Decide what to run.
-  std::vector<const TaskSpec*> todo;
-  for (const TaskSpec& t : tasks) {
-    std::string detail;
-    switch (ProbeTaskFile(TaskPath(options.out_dir, t.id), t, &detail)) {
-      case TaskState::kOk: ++summary.skipped; break;
-      case TaskState::kFailed:
-        // Failed tasks are retried: a fixed bug or a transient error may pass now.
-        todo.push_back(&t);
-        break;
-      case TaskState::kCorrupt:
-        log << "task " << t.id << ": result file unusable (" << detail << "); running it again\n";
-        ++summary.redone;
-        todo.push_back(&t);
-        break;
-      case TaskState::kMissing: todo.push_back(&t); break;
-    }
-  }
+  const std::vector<const TaskSpec*> todo = PlanTasks(tasks, options.out_dir, &summary, log);
   log << spec.name << ": " << tasks.size() << " tasks";
   if (options.shard_n > 1) log << " in shard " << options.shard_k << "/" << options.shard_n;
   log << ", " << summary.skipped << " already done, " << todo.size() << " to run with "
       << options.jobs << " job" << (options.jobs > 1 ? "s" : "") << "\n";
 
-  DataCache cache;
-  DetectorMetricsCache detector_metrics_cache;
-  IntermediateStore intermediates;
-  std::mutex model_mutex;
-  std::map<int, std::shared_ptr<const KinematicModel>> model_cache;
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0}, failed{0};
-  std::mutex log_mutex;
-  const auto start = Clock::now();
-  const bool tty = options.progress && isatty(fileno(stderr));
-
-  auto report = [&](const TaskSpec& t, const TaskRecord& r) {
-    std::lock_guard<std::mutex> lock(log_mutex);
-    const int n = done.load();
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    const double remaining = n > 0 ? elapsed / n * (todo.size() - n) : 0;
-    if (r.status != "ok")
-      log << (tty ? "\r\033[K" : "") << "task " << t.id << " (" << t.trial_id << " "
-          << r.detector << " " << r.method << ") failed: " << r.error << "\n";
-    if (tty) {
-      const int width = 30;
-      const int filled = todo.empty() ? width : static_cast<int>(width * n / todo.size());
-      std::fprintf(stderr, "\r[%s%s] %d/%zu tasks, %d failed, elapsed %s, remaining ~%s ",
-                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(), n,
-                   todo.size(), failed.load(), Clock2(elapsed).c_str(), Clock2(remaining).c_str());
-      std::fflush(stderr);
-    } else if (options.progress) {
-      log << "[" << n << "/" << todo.size() << "] " << t.trial_id << " " << r.detector << " "
-          << r.method << ": " << r.status << " (" << FormatDouble(std::round(r.wall_seconds * 100) / 100)
-          << " s)\n";
-    }
-  };
-
-  auto run_one = [&](const TaskSpec& t) {
-    const ExperimentSpec& point = expanded.points[t.sweep_point];
-    TaskRecord record;
-    record.id = t.id;
-    record.trial_id = t.trial_id;
-    record.subject = t.subject;
-    record.task = t.task;
-    record.detector = DetectorLabel(t, has_sweep);
-    record.method = t.method->name;
-    record.sweep_point = t.sweep_point;
-    record.sweep_label = t.sweep_label;
-    record.config_yaml = t.effective_config;
-    const auto task_start = Clock::now();
-    std::optional<Reconstruction> rec;
-    try {
-      // Trial + detections, shared by the tasks of every method.
-      const std::string data_id = DetectionsId(point, t);
-      auto data = cache.Get(data_id, [&] {
-        const std::string path = DataPath(options.out_dir, data_id);
-        auto entry = std::make_shared<DataEntry>();
-        entry->detector = record.detector;
-        std::error_code ec;
-        if (fs::exists(path, ec)) {
-          try {
-            const ResultFile f = ResultFile::Open(path);
-            if (f.ReadMeta().config_yaml == DetectionsConfig(t)) {
-              entry->trial = f.ReadTrial(t.trial_id);
-              // One detector per data file; its label is the one of the task
-              // that made it (tasks of other sweep points share the file when
-              // only a method option is swept).
-              if (entry->trial.observations.size() == 1) {
-                entry->detector = entry->trial.observations.begin()->first;
-                entry->detector_notes = f.ReadDetectionNotes(t.trial_id, entry->detector);
-                entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
-                return std::shared_ptr<const DataEntry>(entry);
-              }
-            }
-          } catch (const Error&) {
-            // Unreadable: regenerate below.
-          }
-        }
-        entry->trial = trials(point, t);
-        entry->trial.observations.clear();
-        entry->trial_data_hash = TrialDataHashHex(entry->trial, point.data.fps_hz);
-        Observations2D obs = DetectOnTrial(point, t, entry->trial, plugins, &entry->detector_notes);
-        entry->trial.observations.emplace(record.detector, std::move(obs));
-        AtomicWrite(path, [&](ResultFile& f) {
-          f.WriteMeta({DetectionsConfig(t),
-                       point.seed, CodeVersion(), DependencyVersions(), "data"});
-          f.WriteRig(entry->trial.rig);
-          f.WriteTrial(entry->trial);
-          f.WriteTrialDataHash(t.trial_id, entry->trial_data_hash);
-          f.WriteDetectionNotes(t.trial_id, record.detector, entry->detector_notes);
-        });
-        return std::shared_ptr<const DataEntry>(entry);
-      });
-      const Trial& trial = data->trial;
-      record.trial_data_hash = data->trial_data_hash;
-      const Observations2D& obs = trial.observations.at(data->detector);
-      for (const std::string& n : data->detector_notes) record.notes.push_back("detector: " + n);
-      auto method = plugins.methods.Create(t.method->plugin, t.method->options);
-      MethodInput in;
-      in.observations = &obs;
-      in.rig = &trial.rig;
-      in.seed = DeriveSeed(DeriveSeed(point.seed, t.trial_id), t.id);
-      std::shared_ptr<const KinematicModel> model;
-      if (method->NeedsModel()) {
-        if (!models) HB_THROW("method '", t.method->name, "' needs a kinematic model, and none is configured");
-        std::lock_guard<std::mutex> lock(model_mutex);
-        auto& m = model_cache[t.sweep_point];
-        if (!m) m = models(point);
-        model = m;
-      }
-      in.model = model.get();
-      ScopedIntermediates scope(&intermediates, StrCat(data_id, "|model of sweep point ", t.sweep_point),
-                                &obs, &trial.rig, in.model);
-      in.intermediates = &scope;
-      if (point.data.source == "recordings")
-        for (const std::string& w : RecordingWarnings(point, t.trial_id))
-          record.notes.push_back("warning: " + w);
-      rec = method->Reconstruct(in);
-      record.solves = rec->summary.solves;
-      record.solves_not_converged = rec->summary.solves_not_converged;
-      if (rec->summary.solves_not_converged > 0) {
-        const std::string what = StrCat(rec->summary.solves_not_converged, " of ",
-                                        rec->summary.solves, " solves of method '", t.method->name,
-                                        "' stopped without meeting their convergence test");
-        if (point.metrics.require_convergence)
-          HB_THROW("did not converge: ", what, " (metrics.require_convergence: true)");
-        record.notes.push_back("not converged: " + what);
-      }
-      const std::string determinacy = DeterminacySummary(*rec);
-      if (!determinacy.empty()) record.notes.push_back("observability: " + determinacy);
-      ComputeMetrics(point, trial, obs, *rec, &record);
-      {
-        const std::string key = DetectorMetricsKey(data_id, point.metrics);
-        const auto det = detector_metrics_cache.Get(key, [&] {
-          return std::make_shared<const DetectorMetricsEntry>(
-              ComputeDetectorMetricsEntry(point.metrics, trial, obs));
-        });
-        record.metrics.insert(record.metrics.end(), det->metrics.begin(), det->metrics.end());
-        record.notes.insert(record.notes.end(), det->notes.begin(), det->notes.end());
-      }
-      if (point.metrics.held_out_camera) HeldOutMetrics(point, trial, obs, *method, in, &record);
-      record.status = "ok";
-    } catch (const Error& e) {
-      record.status = "failed";
-      record.error = e.what();
-      rec.reset();
-    } catch (const std::exception& e) {
-      record.status = "failed";
-      record.error = StrCat("internal error: ", e.what());
-      rec.reset();
-    }
-    record.wall_seconds = std::chrono::duration<double>(Clock::now() - task_start).count();
-    AtomicWrite(TaskPath(options.out_dir, t.id), [&](ResultFile& f) {
-      f.WriteMeta({t.effective_config, expanded.points[t.sweep_point].seed, CodeVersion(),
-                   DependencyVersions(), "task"});
-      f.WriteTaskRecord(record);
-      if (rec) f.WriteReconstruction(t.trial_id, record.detector, record.method, *rec);
+  RunContext run{expanded, plugins, trials, models, options, !spec.sweep.empty(), {}, {}, {}, {}, {}};
+  double elapsed = 0;
+  {
+    Progress progress(todo.size(), options.progress, log);
+    // Each task's numbers depend only on its own inputs and seeds, so the
+    // outputs are the same for any number of jobs. Only writing a result
+    // can end the run (disk full, directory gone): a task's own failure is
+    // recorded in its file.
+    RunInWorkers(todo.size(), options.jobs, [&](size_t i) {
+      const TaskSpec& t = *todo[i];
+      std::optional<Reconstruction> rec;
+      const TaskRecord record = RunTask(run, t, &rec);
+      WriteTaskResult(run, t, record, rec);
+      progress.Done(t, record);
     });
-    if (record.status != "ok") ++failed;
-    ++done;
-    report(t, record);
-  };
-
-  // Workers pull tasks in order; each task's numbers depend only on its own
-  // inputs and seeds, so the outputs are the same for any number of jobs.
-  std::vector<std::thread> workers;
-  std::exception_ptr fatal;
-  std::mutex fatal_mutex;
-  const int n_workers = std::min<int>(options.jobs, std::max<size_t>(todo.size(), 1));
-  for (int w = 0; w < n_workers; ++w) {
-    workers.emplace_back([&] {
-      for (size_t i = next++; i < todo.size(); i = next++) {
-        try {
-          run_one(*todo[i]);
-        } catch (...) {
-          // Only writing the result can throw here (disk full, directory gone).
-          std::lock_guard<std::mutex> lock(fatal_mutex);
-          if (!fatal) fatal = std::current_exception();
-          next = todo.size();
-        }
-      }
-    });
+    summary.ran = progress.done();
+    summary.failed = progress.failed();
+    elapsed = progress.Elapsed();
   }
-  for (std::thread& w : workers) w.join();
-  if (tty) std::fprintf(stderr, "\n");
-  if (fatal) std::rethrow_exception(fatal);
-  summary.ran = done.load();
-  summary.failed = failed.load();
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   log << spec.name << ": ran " << summary.ran << ", skipped " << summary.skipped << ", failed "
       << summary.failed << " in " << Clock2(elapsed) << "\n";
-  if (options.merge && options.shard_n == 1) summary.combined_path = MergeRun(spec, plugins, options.out_dir, log);
+  if (options.merge && options.shard_n == 1)
+    summary.combined_path = MergeRun(spec, plugins, options.out_dir, log);
   return summary;
 }
 
@@ -693,7 +612,7 @@ std::string MergeRun(const ExperimentSpec& spec, const Plugins& plugins, const s
       const ResultFile tf = ResultFile::Open(TaskPath(out_dir, t.id));
       TaskRecord record = tf.ReadTaskRecord(t.id);
       // Trial data and detections, once each.
-      const std::string data_id = DetectionsId(expanded.points[t.sweep_point], t);
+      const std::string& data_id = t.detections_id;
       const std::string dpath = DataPath(out_dir, data_id);
       if (!data_written.count(data_id) && fs::exists(dpath)) {
         const ResultFile df = ResultFile::Open(dpath);

@@ -54,18 +54,8 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
                          const TrialSource& trials, const ModelSource& models,
                          const RunOptions& options, std::ostream& log);
 
-// The stable identity of a task's trial data and of its detections.
-std::string TrialDataId(const ExperimentSpec& point, const TaskSpec& task);
-std::string DetectionsId(const ExperimentSpec& point, const TaskSpec& task);
-// The seed of a task's detector (DetectorInput::seed): from (experiment seed,
-// trial id, the detector's plugin and options), not from its label or the data
-// block (TaskSpec::detection_seed_config; docs/running.md "Determinism").
-uint64_t DetectionSeed(const ExperimentSpec& point, const TaskSpec& task);
-// The part of a task's effective config that determines its detections
-// (everything before the method): what data files record and are keyed by.
-std::string DetectionsConfig(const TaskSpec& task);
 // Runs the task's detector on `trial` (which must carry the rig, keypoints and,
-// for synthetic data, ground truth), seeded by DetectionSeed,
+// for synthetic data, ground truth), seeded by TaskSpec::detection_seed,
 // and validates the output. Throws hb::Error naming the detector.
 // `notes` (nullable) receives the detector's notes (Detector::DetectWithNotes).
 Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, const Trial& trial,

@@ -71,8 +71,8 @@ Ids IdsOf(const std::string& yaml) {
   const ExperimentSpec spec = LoadExperiment(yaml, plugins);
   const ExpandedExperiment e = ExpandTasks(spec, plugins);
   const TaskSpec& t = e.tasks.at(0);
-  return {t.id, DetectionsId(e.points[0], t), TrialDataId(e.points[0], t),
-          DetectionSeed(e.points[0], t)};
+  return {t.id, t.detections_id, t.trial_data_id,
+          t.detection_seed};
 }
 
 TEST(DetectionsKey, EditingADetectionFileChangesTheKeyAndNothingElseDoes) {
