@@ -2,12 +2,14 @@
 
 #include <unistd.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -194,7 +196,8 @@ const OptionFields<OnnxDetectorOptions>& OnnxDetectorOptions::Fields() {
            .Add("model_keypoints", &O::model_keypoints, "",
                 "names of the model's keypoints in output order ([] = hand_21)")
            .Add("box_format", &O::box_format, "", "box detector: precomputed format",
-                Rule::OneOf({"openpose_json", "mmpose_json", "csv", "handbench_h5"}))
+                Rule::OneOf({"openpose_json", "mmpose_json", "csv", "handbench_h5", "sleap_h5",
+                             "dlc_csv", "dlc_h5"}))
            .Add("box_path", &O::box_path, "",
                 "box detector: detections per camera, {camera} = name, relative to the trial",
                 Rule::NonEmpty())
@@ -211,8 +214,12 @@ const OptionFields<OnnxDetectorOptions>& OnnxDetectorOptions::Fields() {
                 "added to the box on every side (paper: 60)", Rule::NonNegative())
            .Add("box_padding", &O::box_padding, "", "box size factor (MMPose: 1.25)",
                 Rule::Positive())
+           .Add("box_reproject", &O::box_reproject, "",
+                "no box from the box detector: reproject the previous frame's 3D estimate "
+                "(keypoints found by >= 2 cameras)")
            .Add("box_track", &O::box_track, "",
-                "no box from the box detector: use the previous frame's own keypoints")
+                "no box from the box detector (nor reprojected): use the previous frame's own "
+                "keypoints")
            .Add("box_outside", &O::box_outside, "",
                 "a box entirely outside the image: skip (frame missing) or error",
                 Rule::OneOf({"skip", "error"}))
@@ -262,6 +269,288 @@ Observations2D OnnxDetector::Detect(const DetectorInput& input) const {
   return DetectWithNotes(input, nullptr);
 }
 
+namespace {
+
+// The network, readable, and what its outputs are.
+Network LoadNetwork(const OnnxDetectorOptions& o, const std::string& model_path) {
+  Network network;
+  std::error_code ec;
+  if (!fs::is_regular_file(model_path, ec))
+    HB_THROW("onnx: model ", model_path, ": no such file (model: ", o.model, ")");
+  try {
+    network.net = cv::dnn::readNetFromONNX(model_path);
+  } catch (const cv::Exception& e) {
+    HB_THROW("onnx: model ", model_path, ": not an ONNX model OpenCV's dnn can read: ", e.what());
+  }
+  if (network.net.empty()) HB_THROW("onnx: model ", model_path, ": OpenCV read an empty network");
+  network.net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  network.net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  network.outputs = network.net.getUnconnectedOutLayersNames();
+  const std::string decoder =
+      o.decoder != "auto" ? o.decoder : network.outputs.size() == 2 ? "simcc" : "heatmap";
+  network.simcc = decoder == "simcc";
+  const size_t want = network.simcc ? 2 : 1;
+  if (network.outputs.size() != want)
+    HB_THROW("onnx: model ", model_path, " has ", network.outputs.size(), " outputs (",
+             Join(network.outputs, ", "), "); decoder ", decoder, " needs ", want,
+             network.simcc ? " (simcc_x, simcc_y)" : " (the heatmaps)");
+  if (network.simcc) {
+    // MMDeploy names them simcc_x and simcc_y; otherwise the order is x, y.
+    const auto& n = network.outputs;
+    if (std::find(n.begin(), n.end(), "simcc_x") != n.end() &&
+        std::find(n.begin(), n.end(), "simcc_y") != n.end())
+      network.outputs = {"simcc_x", "simcc_y"};
+  }
+  return network;
+}
+
+// Crops waiting for the network; Run() passes them through it at once and
+// decodes each crop's keypoints into the detections (image pixels). A crop's
+// result does not depend on the other crops of its batch.
+class CropBatch {
+ public:
+  struct Crop {
+    int t = 0, c = 0;
+    CropTransform crop;
+    cv::Mat input;  // CV_32FC3, H x W, normalised
+    const std::string* video = nullptr;
+  };
+  CropBatch(const OnnxDetectorOptions& o, Network* network, const std::string& model_path,
+            const std::vector<int>& from_model, int num_model_keypoints, Observations2D* out)
+      : o_(o), network_(*network), model_path_(model_path), from_model_(from_model),
+        K_(num_model_keypoints), out_(*out) {}
+  void Add(Crop crop) {
+    pending_.push_back(std::move(crop));
+    if (static_cast<int>(pending_.size()) >= o_.batch_size) Run();
+  }
+  void Run() {
+    if (pending_.empty()) return;
+    const std::vector<cv::Mat> results = Forward();
+    for (size_t n = 0; n < pending_.size(); ++n) Decode(results, static_cast<int>(n));
+    pending_.clear();
+  }
+
+ private:
+  std::vector<cv::Mat> Forward() {
+    const int N = static_cast<int>(pending_.size()), W = o_.input_width, H = o_.input_height;
+    const int dims[4] = {N, 3, H, W};
+    cv::Mat blob(4, dims, CV_32F);
+    for (int n = 0; n < N; ++n) {
+      std::vector<cv::Mat> planes;
+      for (int ch = 0; ch < 3; ++ch) planes.emplace_back(H, W, CV_32F, blob.ptr<float>(n, ch));
+      cv::split(pending_[n].input, planes);
+    }
+    const Crop &first = pending_.front(), &last = pending_.back();
+    const bool one_camera = std::all_of(pending_.begin(), pending_.end(),
+                                        [&](const Crop& p) { return p.c == first.c; });
+    std::vector<cv::Mat> results;
+    try {
+      network_.net.setInput(blob);
+      network_.net.forward(results, network_.outputs);
+    } catch (const cv::Exception& e) {
+      HB_THROW("onnx: model ", model_path_, " does not accept input [", N, ", 3, ", H, ", ", W,
+               "] (input_height x input_width = ", H, "x", W, "; frames ", first.t, "..", last.t,
+               " of ", *first.video, one_camera ? "" : " and the other cameras' videos", "): ",
+               e.what());
+    }
+    CheckShapes(results, N);
+    return results;
+  }
+  // Shapes: simcc [N][K][W*r] and [N][K][H*r]; heatmap [N][K][h][w].
+  void CheckShapes(const std::vector<cv::Mat>& results, int N) const {
+    const int K = K_, W = o_.input_width, H = o_.input_height;
+    const Crop& first = pending_.front();
+    auto bad_shape = [&](const cv::Mat& m, const std::string& name, const std::string& want) {
+      HB_THROW("onnx: model ", model_path_, ": output '", name, "' has shape ", ShapeText(m),
+               ", expected ", want, " for a batch of ", N, " (", *first.video, ", frame ", first.t,
+               ")");
+    };
+    if (network_.simcc) {
+      const int nx = static_cast<int>(std::lround(W * o_.simcc_split_ratio));
+      const int ny = static_cast<int>(std::lround(H * o_.simcc_split_ratio));
+      const std::string ratio = FormatDouble(o_.simcc_split_ratio);
+      if (results[0].dims != 3 || results[0].size[0] != N || results[0].size[1] != K ||
+          results[0].size[2] != nx)
+        bad_shape(results[0], network_.outputs[0],
+                  StrCat("[", N, ", ", K, ", ", nx, "] (K = model_keypoints, ", W,
+                         " px x simcc_split_ratio ", ratio, ")"));
+      if (results[1].dims != 3 || results[1].size[0] != N || results[1].size[1] != K ||
+          results[1].size[2] != ny)
+        bad_shape(results[1], network_.outputs[1],
+                  StrCat("[", N, ", ", K, ", ", ny, "] (K = model_keypoints, ", H,
+                         " px x simcc_split_ratio ", ratio, ")"));
+    } else {
+      const cv::Mat& m = results[0];
+      if (m.dims != 4 || m.size[0] != N || m.size[1] != K || m.size[2] < 1 || m.size[3] < 1)
+        bad_shape(m, network_.outputs[0], StrCat("[", N, ", ", K, ", h, w] (K = model_keypoints)"));
+    }
+  }
+  void Decode(const std::vector<cv::Mat>& results, int n) {
+    const Crop& p = pending_[n];
+    const int W = o_.input_width, H = o_.input_height;
+    const int nx = static_cast<int>(std::lround(W * o_.simcc_split_ratio));
+    const int ny = static_cast<int>(std::lround(H * o_.simcc_split_ratio));
+    for (size_t j = 0; j < from_model_.size(); ++j) {
+      const int k = from_model_[j];
+      if (k < 0) continue;
+      double x = 0, y = 0, score = 0;
+      if (network_.simcc) {
+        score = DecodeSimcc(results[0].ptr<float>(n, k), nx, results[1].ptr<float>(n, k), ny,
+                            o_.simcc_split_ratio, &x, &y);
+      } else {
+        const cv::Mat& m = results[0];
+        const int h = m.size[2], w = m.size[3];
+        score = DecodeHeatmap(m.ptr<float>(n, k), w, h, o_.heatmap_refine, o_.dark_blur_kernel,
+                              &x, &y);
+        // MMPose: heatmap -> input by input_size / heatmap_size.
+        x *= static_cast<double>(W) / w;
+        y *= static_cast<double>(H) / h;
+      }
+      if (!(score > 0) || !std::isfinite(x) || !std::isfinite(y)) continue;
+      const double conf = std::min(score, 1.0);
+      if (conf < o_.min_confidence) continue;
+      out_.Set(p.t, p.c, static_cast<int>(j), p.crop.ToImageX(x), p.crop.ToImageY(y), conf);
+    }
+  }
+
+  const OnnxDetectorOptions& o_;
+  Network& network_;
+  const std::string& model_path_;
+  const std::vector<int>& from_model_;
+  const int K_;
+  Observations2D& out_;
+  std::vector<Crop> pending_;
+};
+
+// The point nearest, in the least-squares sense, to rays o_k + s d_k (d_k
+// unit): sum_k (I - d_k d_k^T) (x - o_k) = 0. False for fewer than two rays
+// or rays too close to parallel (the normal matrix's smallest eigenvalue
+// below 1e-6: less than 0.06 deg between them).
+bool NearestPointToRays(const std::vector<Eigen::Vector3d>& origins,
+                        const std::vector<Eigen::Vector3d>& directions, Eigen::Vector3d* x) {
+  if (origins.size() < 2) return false;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k < origins.size(); ++k) {
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - directions[k] * directions[k].transpose();
+    A += P;
+    b += P * origins[k];
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
+  if (eig.eigenvalues()(0) < 1e-6) return false;
+  *x = A.ldlt().solve(b);
+  return x->allFinite();
+}
+
+// The box of camera c from the previous frame's 3D estimate: each keypoint
+// that at least two cameras found at frame t_prev (confidence >=
+// min_confidence) is placed at the point nearest to their rays and projected
+// into camera c (when in front of it). False when no keypoint projects.
+bool ReprojectedBox(const Rig& rig, const Observations2D& out, int t_prev, size_t c,
+                    double min_confidence, Box* box) {
+  std::vector<Detection2D> projected;
+  for (int j = 0; j < out.num_keypoints(); ++j) {
+    std::vector<Eigen::Vector3d> origins, directions;
+    for (size_t k = 0; k < rig.size(); ++k) {
+      const Detection2D& d = out.at(t_prev, static_cast<int>(k), j);
+      if (d.IsMissing() || d.confidence < min_confidence) continue;
+      origins.push_back(rig[k].CenterInWorld());
+      directions.push_back(rig[k].UnprojectToWorld({d.u, d.v}));
+    }
+    Eigen::Vector3d x;
+    if (!NearestPointToRays(origins, directions, &x) || !rig[c].InFront(x)) continue;
+    const Eigen::Vector2d px = rig[c].Project(x);
+    if (px.allFinite()) projected.push_back({px.x(), px.y(), 1.0});
+  }
+  return Extent(projected, 0, box);
+}
+
+// Per camera: where its boxes came from and what became of them.
+struct CameraCounts {
+  int from_box = 0, reprojected = 0, tracked = 0, no_box = 0, clamped = 0, outside = 0;
+  int ended_at = -1;  // a video shorter than an estimated frame count ends here
+};
+
+// The box of camera c at frame t (before dilation): the box detector's
+// keypoints, else the previous frame's 3D estimate reprojected, else the
+// previous frame's own keypoints; counted in `n`. The last two first run the
+// crops waiting in `batch`, since they need the previous frame's detections.
+bool FindBox(const OnnxDetectorOptions& o, const Observations2D& boxes,
+             const std::vector<int>& box_index, const Rig& rig, const Observations2D& out, int t,
+             size_t c, CropBatch* batch, CameraCounts* n, Box* box) {
+  std::vector<Detection2D> points;
+  if (t < boxes.num_frames())
+    for (int j : box_index) points.push_back(boxes.at(t, static_cast<int>(c), j));
+  if (Extent(points, o.box_min_confidence, box)) {
+    ++n->from_box;
+    return true;
+  }
+  if (o.box_reproject && t > 0) {
+    batch->Run();
+    if (ReprojectedBox(rig, out, t - 1, c, o.box_min_confidence, box)) {
+      ++n->reprojected;
+      return true;
+    }
+  }
+  if (o.box_track && t > 0) {
+    batch->Run();
+    std::vector<Detection2D> own;
+    for (int j = 0; j < out.num_keypoints(); ++j)
+      own.push_back(out.at(t - 1, static_cast<int>(c), j));
+    if (Extent(own, o.box_min_confidence, box)) {
+      ++n->tracked;
+      return true;
+    }
+  }
+  ++n->no_box;
+  return false;
+}
+
+
+// The network input of camera `camera`'s frame t in `box`: dilated, clamped
+// to the image (counted in `n`; a box entirely outside it is skipped or an
+// error, as box_outside says), MMPose's crop, channel order and
+// normalisation. False when skipped.
+bool CropOf(const OnnxDetectorOptions& o, Box box, const cv::Mat& frame, const std::string& camera,
+            const std::string& video, int t, CameraCounts* n, CropBatch::Crop* p) {
+  const int W = o.input_width, H = o.input_height;
+  box.x0 -= o.box_dilation_px;
+  box.y0 -= o.box_dilation_px;
+  box.x1 += o.box_dilation_px;
+  box.y1 += o.box_dilation_px;
+  // Clamp to the image (pixel centres 0..size-1); nothing left: outside.
+  const Box raw = box;
+  const int img_w = frame.cols, img_h = frame.rows;
+  box.x0 = std::max(box.x0, 0.0);
+  box.y0 = std::max(box.y0, 0.0);
+  box.x1 = std::min(box.x1, img_w - 1.0);
+  box.y1 = std::min(box.y1, img_h - 1.0);
+  if (box.x0 > box.x1 || box.y0 > box.y1) {
+    if (o.box_outside == "error")
+      HB_THROW("onnx: camera '", camera, "': ", video, " frame ", t, ": the box [",
+               FormatDouble(raw.x0), ", ", FormatDouble(raw.y0), "]..[", FormatDouble(raw.x1), ", ",
+               FormatDouble(raw.y1), "] px lies outside the ", img_w, "x", img_h,
+               " image (box_outside: skip leaves such frames missing)");
+    ++n->outside;
+    return false;
+  }
+  if (box.x0 != raw.x0 || box.y0 != raw.y0 || box.x1 != raw.x1 || box.y1 != raw.y1) ++n->clamped;
+  p->video = &video;
+  p->crop = MakeCrop(box.x0, box.y0, box.x1, box.y1, o.box_padding, W, H);
+  const cv::Matx23d m(p->crop.scale, 0, 0.5 * W - p->crop.scale * p->crop.centre_x, 0,
+                      p->crop.scale, 0.5 * H - p->crop.scale * p->crop.centre_y);
+  cv::Mat crop;
+  cv::warpAffine(frame, crop, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 cv::Scalar(0, 0, 0));
+  if (o.bgr_to_rgb) cv::cvtColor(crop, crop, cv::COLOR_BGR2RGB);
+  crop.convertTo(p->input, CV_32FC3);
+  cv::subtract(p->input, cv::Scalar(o.mean[0], o.mean[1], o.mean[2]), p->input);
+  cv::divide(p->input, cv::Scalar(o.stdev[0], o.stdev[1], o.stdev[2]), p->input);
+  return true;
+}
+
+}  // namespace
+
 Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
                                              std::vector<std::string>* notes) const {
   const OnnxDetectorOptions& o = options_;
@@ -273,38 +562,7 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
     HB_THROW("onnx: trial '", input.trial_id, "' has ", input.video_paths.size(),
              " videos for ", C, " cameras (the onnx detector reads the frames: set data.videos)");
   const std::string model_path = ResolveModel(o.model, input.config_dir);
-
-  // The network: readable, and its outputs known.
-  Network network;
-  {
-    std::error_code ec;
-    if (!fs::is_regular_file(model_path, ec))
-      HB_THROW("onnx: model ", model_path, ": no such file (model: ", o.model, ")");
-    try {
-      network.net = cv::dnn::readNetFromONNX(model_path);
-    } catch (const cv::Exception& e) {
-      HB_THROW("onnx: model ", model_path, ": not an ONNX model OpenCV's dnn can read: ", e.what());
-    }
-    if (network.net.empty()) HB_THROW("onnx: model ", model_path, ": OpenCV read an empty network");
-    network.net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-    network.net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-    network.outputs = network.net.getUnconnectedOutLayersNames();
-    const std::string decoder =
-        o.decoder != "auto" ? o.decoder : network.outputs.size() == 2 ? "simcc" : "heatmap";
-    network.simcc = decoder == "simcc";
-    const size_t want = network.simcc ? 2 : 1;
-    if (network.outputs.size() != want)
-      HB_THROW("onnx: model ", model_path, " has ", network.outputs.size(), " outputs (",
-               Join(network.outputs, ", "), "); decoder ", decoder, " needs ", want,
-               network.simcc ? " (simcc_x, simcc_y)" : " (the heatmaps)");
-    if (network.simcc) {
-      // MMDeploy names them simcc_x and simcc_y; otherwise the order is x, y.
-      const auto& n = network.outputs;
-      if (std::find(n.begin(), n.end(), "simcc_x") != n.end() &&
-          std::find(n.begin(), n.end(), "simcc_y") != n.end())
-        network.outputs = {"simcc_x", "simcc_y"};
-    }
-  }
+  Network network = LoadNetwork(o, model_path);
   const std::vector<std::string> model_names = ModelKeypoints(o);
   const int K = static_cast<int>(model_names.size());
   const KeypointSet& set = *input.keypoints;
@@ -340,185 +598,64 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
 
   Observations2D out(T, static_cast<int>(C), set, input.fps_hz);
   const bool tty = o.progress && isatty(fileno(stderr));
-  const cv::Scalar mean(o.mean[0], o.mean[1], o.mean[2]);
-  const cv::Scalar stdev(o.stdev[0], o.stdev[1], o.stdev[2]);
   const int W = o.input_width, H = o.input_height;
-  std::vector<std::string> camera_notes;
 
+  std::vector<std::unique_ptr<FrameSource>> sources(C);
   for (size_t c = 0; c < C; ++c) {
-    const std::string& video = input.video_paths[c];
-    std::unique_ptr<FrameSource> source;
     try {
-      source = FrameSource::Open(video);
+      sources[c] = FrameSource::Open(input.video_paths[c]);
     } catch (const Error& e) {
       HB_THROW("onnx: camera '", rig[c].name(), "': ", e.what());
     }
-    int from_box = 0, from_track = 0, no_box = 0, clamped = 0, outside = 0;
-    // Crops waiting for the network: frame, transform, blob (1x3xHxW).
-    struct Pending {
-      int t;
-      CropTransform crop;
-      cv::Mat input;  // CV_32FC3, H x W, normalised
-    };
-    std::vector<Pending> pending;
-    auto run_batch = [&] {
-      if (pending.empty()) return;
-      const int N = static_cast<int>(pending.size());
-      const int dims[4] = {N, 3, H, W};
-      cv::Mat blob(4, dims, CV_32F);
-      for (int n = 0; n < N; ++n) {
-        std::vector<cv::Mat> planes;
-        for (int ch = 0; ch < 3; ++ch)
-          planes.emplace_back(H, W, CV_32F, blob.ptr<float>(n, ch));
-        cv::split(pending[n].input, planes);
-      }
-      std::vector<cv::Mat> results;
-      try {
-        network.net.setInput(blob);
-        network.net.forward(results, network.outputs);
-      } catch (const cv::Exception& e) {
-        HB_THROW("onnx: model ", model_path, " does not accept input [", N, ", 3, ", H, ", ", W,
-                 "] (input_height x input_width = ", H, "x", W, "; frames ", pending.front().t,
-                 "..", pending.back().t, " of ", video, "): ", e.what());
-      }
-      // Shapes: simcc [N][K][W*r] and [N][K][H*r]; heatmap [N][K][h][w].
-      const int nx = static_cast<int>(std::lround(W * o.simcc_split_ratio));
-      const int ny = static_cast<int>(std::lround(H * o.simcc_split_ratio));
-      auto bad_shape = [&](const cv::Mat& m, const std::string& name, const std::string& want) {
-        HB_THROW("onnx: model ", model_path, ": output '", name, "' has shape ", ShapeText(m),
-                 ", expected ", want, " for a batch of ", N, " (", video, ", frame ",
-                 pending.front().t, ")");
-      };
-      if (network.simcc) {
-        const std::string wx = StrCat("[", N, ", ", K, ", ", nx, "] (K = model_keypoints, ", W,
-                                      " px x simcc_split_ratio ", FormatDouble(o.simcc_split_ratio), ")");
-        const std::string wy = StrCat("[", N, ", ", K, ", ", ny, "] (K = model_keypoints, ", H,
-                                      " px x simcc_split_ratio ", FormatDouble(o.simcc_split_ratio), ")");
-        if (results[0].dims != 3 || results[0].size[0] != N || results[0].size[1] != K ||
-            results[0].size[2] != nx)
-          bad_shape(results[0], network.outputs[0], wx);
-        if (results[1].dims != 3 || results[1].size[0] != N || results[1].size[1] != K ||
-            results[1].size[2] != ny)
-          bad_shape(results[1], network.outputs[1], wy);
-      } else {
-        const cv::Mat& m = results[0];
-        if (m.dims != 4 || m.size[0] != N || m.size[1] != K || m.size[2] < 1 || m.size[3] < 1)
-          bad_shape(m, network.outputs[0], StrCat("[", N, ", ", K, ", h, w] (K = model_keypoints)"));
-      }
-      for (int n = 0; n < N; ++n) {
-        const Pending& p = pending[n];
-        for (int j = 0; j < set.size(); ++j) {
-          const int k = from_model[j];
-          if (k < 0) continue;
-          double x = 0, y = 0, score = 0;
-          if (network.simcc) {
-            score = DecodeSimcc(results[0].ptr<float>(n, k), nx, results[1].ptr<float>(n, k), ny,
-                                o.simcc_split_ratio, &x, &y);
-          } else {
-            const cv::Mat& m = results[0];
-            const int h = m.size[2], w = m.size[3];
-            score = DecodeHeatmap(m.ptr<float>(n, k), w, h, o.heatmap_refine, o.dark_blur_kernel,
-                                  &x, &y);
-            // MMPose: heatmap -> input by input_size / heatmap_size.
-            x *= static_cast<double>(W) / w;
-            y *= static_cast<double>(H) / h;
-          }
-          if (!(score > 0) || !std::isfinite(x) || !std::isfinite(y)) continue;
-          const double conf = std::min(score, 1.0);
-          if (conf < o.min_confidence) continue;
-          out.Set(p.t, static_cast<int>(c), j, p.crop.ToImageX(x), p.crop.ToImageY(y), conf);
-        }
-      }
-      pending.clear();
-    };
-
-    cv::Mat frame;
-    const int img_w = source->width(), img_h = source->height();
-    int ended_at = -1;  // the frame a video shorter than an estimated count ends at
-    for (int t = 0; t < T; ++t) {
-      if (!source->Next(&frame)) {
-        // A recording's frame count is the longest video's as its container
-        // reports it: a camera that stopped earlier has empty frames after its
-        // end (said in the notes). A known count (synthetic trials) must be met.
-        if (input.num_frames_estimated) {
-          ended_at = t;
-          break;
-        }
-        HB_THROW("onnx: camera '", rig[c].name(), "': ", video, " ends after ", t,
-                 " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
-      }
-      if (tty && (t % 10 == 0 || t + 1 == T)) {
-        std::fprintf(stderr, "\ronnx: camera %zu/%zu (%s) frame %d/%d ", c + 1, C,
-                     rig[c].name().c_str(), t + 1, T);
-        std::fflush(stderr);
-      }
-      // The box: the box detector's keypoints, else the previous frame's own.
-      std::vector<Detection2D> points;
-      if (t < boxes.num_frames())
-        for (int j : box_index) points.push_back(boxes.at(t, static_cast<int>(c), j));
-      Box box;
-      bool have = Extent(points, o.box_min_confidence, &box);
-      if (have) {
-        ++from_box;
-      } else if (o.box_track && t > 0) {
-        run_batch();  // the previous frame's estimate must be known
-        std::vector<Detection2D> own;
-        for (int j = 0; j < set.size(); ++j) own.push_back(out.at(t - 1, static_cast<int>(c), j));
-        have = Extent(own, o.box_min_confidence, &box);
-        if (have) ++from_track;
-      }
-      if (!have) {
-        ++no_box;
-        continue;
-      }
-      box.x0 -= o.box_dilation_px;
-      box.y0 -= o.box_dilation_px;
-      box.x1 += o.box_dilation_px;
-      box.y1 += o.box_dilation_px;
-      // Clamp to the image (pixel centres 0..size-1); nothing left: outside.
-      const Box raw = box;
-      box.x0 = std::max(box.x0, 0.0);
-      box.y0 = std::max(box.y0, 0.0);
-      box.x1 = std::min(box.x1, img_w - 1.0);
-      box.y1 = std::min(box.y1, img_h - 1.0);
-      if (box.x0 > box.x1 || box.y0 > box.y1) {
-        if (o.box_outside == "error")
-          HB_THROW("onnx: camera '", rig[c].name(), "': ", video, " frame ", t, ": the box [",
-                   FormatDouble(raw.x0), ", ", FormatDouble(raw.y0), "]..[", FormatDouble(raw.x1),
-                   ", ", FormatDouble(raw.y1), "] px lies outside the ", img_w, "x", img_h,
-                   " image (box_outside: skip leaves such frames missing)");
-        ++outside;
-        continue;
-      }
-      if (box.x0 != raw.x0 || box.y0 != raw.y0 || box.x1 != raw.x1 || box.y1 != raw.y1) ++clamped;
-      Pending p;
-      p.t = t;
-      p.crop = MakeCrop(box.x0, box.y0, box.x1, box.y1, o.box_padding, W, H);
-      const cv::Matx23d m(p.crop.scale, 0, 0.5 * W - p.crop.scale * p.crop.centre_x, 0,
-                          p.crop.scale, 0.5 * H - p.crop.scale * p.crop.centre_y);
-      cv::Mat crop;
-      cv::warpAffine(frame, crop, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                     cv::Scalar(0, 0, 0));
-      if (o.bgr_to_rgb) cv::cvtColor(crop, crop, cv::COLOR_BGR2RGB);
-      crop.convertTo(p.input, CV_32FC3);
-      cv::subtract(p.input, mean, p.input);
-      cv::divide(p.input, stdev, p.input);
-      pending.push_back(std::move(p));
-      if (static_cast<int>(pending.size()) >= o.batch_size) run_batch();
-    }
-    run_batch();
-    camera_notes.push_back(StrCat(rig[c].name(), ": ", from_box, " from the box detector, ",
-                                  from_track, " tracked, ", no_box, " without a box, ", clamped,
-                                  " clamped to the image, ", outside, " outside it",
-                                  ended_at >= 0
-                                      ? StrCat("; ", video, " ends after ", ended_at,
-                                               " frames of the trial's ", T,
-                                               " (the longest video's count): frames ", ended_at,
-                                               "..", T - 1, " are empty")
-                                      : std::string()));
   }
+  std::vector<CameraCounts> counts(C);
+  CropBatch batch(o, &network, model_path, from_model, K, &out);
+  std::vector<cv::Mat> frames(C);
+  // Frame by frame over the cameras: a box reprojected from the previous
+  // frame needs every camera's detections of that frame.
+  for (int t = 0; t < T; ++t) {
+    for (size_t c = 0; c < C; ++c) {
+      if (counts[c].ended_at >= 0 || sources[c]->Next(&frames[c])) continue;
+      // A recording's frame count is the longest video's as its container
+      // reports it: a camera that stopped earlier has empty frames after its
+      // end (said in the notes). A known count (synthetic trials) must be met.
+      if (!input.num_frames_estimated)
+        HB_THROW("onnx: camera '", rig[c].name(), "': ", input.video_paths[c], " ends after ", t,
+                 " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
+      counts[c].ended_at = t;
+    }
+    if (tty && (t % 10 == 0 || t + 1 == T)) {
+      std::fprintf(stderr, "\ronnx: frame %d/%d (%zu cameras) ", t + 1, T, C);
+      std::fflush(stderr);
+    }
+    for (size_t c = 0; c < C; ++c) {
+      CameraCounts& n = counts[c];
+      if (n.ended_at >= 0) continue;
+      Box box;
+      if (!FindBox(o, boxes, box_index, rig, out, t, c, &batch, &n, &box)) continue;
+      CropBatch::Crop p;
+      if (!CropOf(o, box, frames[c], rig[c].name(), input.video_paths[c], t, &n, &p)) continue;
+      p.t = t;
+      p.c = static_cast<int>(c);
+      batch.Add(std::move(p));
+    }
+  }
+  batch.Run();
   if (tty) std::fprintf(stderr, "\n");
   if (notes) {
+    std::vector<std::string> camera_notes;
+    for (size_t c = 0; c < C; ++c) {
+      const CameraCounts& n = counts[c];
+      camera_notes.push_back(StrCat(
+          rig[c].name(), ": ", n.from_box, " from the box detector, ", n.reprojected,
+          " reprojected, ", n.tracked, " tracked, ", n.no_box, " without a box, ", n.clamped,
+          " clamped to the image, ", n.outside, " outside it",
+          n.ended_at >= 0
+              ? StrCat("; ", input.video_paths[c], " ends after ", n.ended_at,
+                       " frames of the trial's ", T, " (the longest video's count): frames ",
+                       n.ended_at, "..", T - 1, " are empty")
+              : std::string()));
+    }
     notes->clear();
     notes->push_back(StrCat("onnx: ", model_path, " (", network.simcc ? "simcc" : "heatmap",
                             ", input ", W, "x", H, "), ", T, " frames; crops per camera: ",

@@ -11,7 +11,8 @@
 //    hand of Halpe whole-body detections, as the paper did, section II.C
 //    "Hand Keypoint Detection": a box around Halpe's hand keypoints dilated
 //    by 60 px), or where it found none, the extent of this detector's own
-//    keypoints of the previous frame (box_track); dilated by
+//    keypoints of the previous frame reprojected from their 3D estimate
+//    (box_reproject) or as found (box_track); dilated by
 //    box_dilation_px on every side, clamped to the image;
 // 2. MMPose's top-down crop: centre and size of the box, the size times
 //    box_padding (MMPose's GetBBoxCenterScale, padding 1.25), widened or
@@ -38,8 +39,9 @@
 // COCO-WholeBody / MMPose order) map onto the experiment's keypoint set by
 // name; experiment keypoints the model lacks stay missing.
 //
-// Frames are read in order, one camera after the other; crops of up to
-// batch_size consecutive frames of a camera go through the network at once.
+// Frames are read in order, every camera's frame t before frame t + 1; up to
+// batch_size crops go through the network at once (a crop's result does not
+// depend on its batch).
 
 #include <string>
 #include <vector>
@@ -76,8 +78,14 @@ struct OnnxDetectorOptions {
   double box_min_confidence = 0.3;
   double box_dilation_px = 60;  // added on every side (paper: 60 px)
   double box_padding = 1.25;    // MMPose GetBBoxCenterScale padding
-  // Where the box detector has nothing: the previous frame's own keypoints
-  // with confidence >= box_min_confidence (true), or the frame stays missing.
+  // Where the box detector has nothing: the previous frame's 3D estimate
+  // reprojected into the camera (each keypoint that at least two cameras
+  // found with confidence >= box_min_confidence, at the point nearest to
+  // their rays), so that a camera which lost the hand takes it from the
+  // others (box_reproject); then the previous frame's own keypoints with
+  // confidence >= box_min_confidence (box_track); else the frame stays
+  // missing.
+  bool box_reproject = false;
   bool box_track = true;
   // A box entirely outside the image: skip (the camera's frame stays
   // missing, counted in the notes) or error (naming the video and frame).

@@ -337,11 +337,67 @@ TEST_F(OnnxModels, TracksThePreviousFrameWhereTheBoxDetectorHasNothing) {
     EXPECT_LT(std::hypot(obs.at(t, 0, 0).u - dots[t].x, obs.at(t, 0, 0).v - dots[t].y), 0.5)
         << "frame " << t;
   ASSERT_FALSE(notes.empty());
-  EXPECT_THAT(notes[0], HasSubstr("1 from the box detector, 2 tracked"));
+  EXPECT_THAT(notes[0], HasSubstr("1 from the box detector, 0 reprojected, 2 tracked"));
   o.box_track = false;
   const Observations2D untracked = OnnxDetector(o).Detect(Input(rig, hand, frames, 3));
   EXPECT_FALSE(untracked.at(0, 0, 0).IsMissing());
   EXPECT_TRUE(untracked.at(1, 0, 0).IsMissing());
+}
+
+TEST_F(OnnxModels, ACameraThatLostTheHandTakesItsBoxFromTheOtherCamerasPreviousFrame) {
+  // Three pinhole cameras 1 m behind the plane z = 0, 0.1 m apart, looking
+  // along +z at a point that moves 1 cm in x and 0.5 cm in y a frame: its
+  // blob moves 3 px right and 1.5 px down a frame in every camera.
+  testing::TempDir dir;
+  std::vector<Camera> cams;
+  for (int k = 0; k < 3; ++k)
+    cams.emplace_back(StrCat("c", k + 1), kW, kH, LensModel(),
+                      std::vector<double>{300, 300, kW / 2.0, kH / 2.0},
+                      RigidTransform({0, 0, 0}, {-0.1 * (k - 1), 0, 1}));
+  const Rig rig(cams);
+  const auto point = [](int t) { return Eigen::Vector3d(0.01 * t, 0.005 * t, 0); };
+  std::vector<std::string> videos;
+  std::ostringstream boxes;
+  boxes << "frame,camera,keypoint,u,v,confidence\n";
+  std::vector<std::vector<cv::Point2d>> dots(3);
+  for (int k = 0; k < 3; ++k) {
+    for (int t = 0; t < 3; ++t) {
+      const Eigen::Vector2d px = rig[k].Project(point(t));
+      dots[k].emplace_back(px.x(), px.y());
+      // The box detector sees the hand in c1 and c2 always, in c3 at frame 0 only.
+      if (k < 2 || t == 0)
+        boxes << t << ",c" << k + 1 << ",a," << px.x() - 20 << "," << px.y() - 20 << ",0.9\n"
+              << t << ",c" << k + 1 << ",b," << px.x() + 20 << "," << px.y() + 20 << ",0.9\n";
+    }
+    videos.push_back(WriteFrames(dir.File(StrCat("f", k + 1)), 3, dots[k]));
+  }
+  testing::WriteFile(dir.File("boxes.csv"), boxes.str());
+  OnnxDetectorOptions o = Options(Model("heatmap_dot.onnx"), dir.File("boxes.csv"));
+  o.mean = {0, 0, 0};
+  o.stdev = {1, 1, 1};
+  o.box_min_confidence = 0.5;
+  o.box_track = false;
+  o.box_reproject = true;
+  const KeypointSet& hand = KeypointSet::Builtin("hand_21");
+  DetectorInput in = Input(rig, hand, videos[0], 3);
+  in.video_paths = videos;
+  std::vector<std::string> notes;
+  const Observations2D obs = OnnxDetector(o).DetectWithNotes(in, &notes);
+  for (int k = 0; k < 3; ++k)
+    for (int t = 0; t < 3; ++t)
+      EXPECT_LT(std::hypot(obs.at(t, k, 0).u - dots[k][t].x, obs.at(t, k, 0).v - dots[k][t].y),
+                0.5)
+          << "camera " << k << " frame " << t;
+  ASSERT_FALSE(notes.empty());
+  EXPECT_THAT(notes[0], AllOf(HasSubstr("c2: 3 from the box detector, 0 reprojected"),
+                              HasSubstr("c3: 1 from the box detector, 2 reprojected, 0 tracked")));
+  // Without it (and without tracking) c3 has nothing after frame 0.
+  o.box_reproject = false;
+  const Observations2D lost = OnnxDetector(o).DetectWithNotes(in, nullptr);
+  EXPECT_FALSE(lost.at(0, 2, 0).IsMissing());
+  EXPECT_TRUE(lost.at(1, 2, 0).IsMissing());
+  EXPECT_TRUE(lost.at(2, 2, 0).IsMissing());
+  EXPECT_FALSE(lost.at(2, 1, 0).IsMissing());
 }
 
 TEST_F(OnnxModels, ResourcePathsAreTheModelAndTheBoxFiles) {
