@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "core/error.h"
 
@@ -16,10 +15,11 @@ namespace fs = std::filesystem;
 
 std::string ReadTextFile(const std::string& path) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) HB_THROW(path, ": no such file");
-  if (fs::is_directory(path, ec)) HB_THROW(path, ": is a directory, expected a file");
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) HB_THROW(path, ": no such file");
+  if (fs::is_directory(status)) HB_THROW(path, ": is a directory, expected a file");
   // A device or a pipe (/dev/zero, /dev/stdin) could be read forever.
-  if (!fs::is_regular_file(path, ec))
+  if (!fs::is_regular_file(status))
     HB_THROW(path, ": is not a regular file (a device, pipe or socket); expected a file");
   const auto size = fs::file_size(path, ec);
   if (!ec && size > kMaxTextFileBytes)
@@ -27,10 +27,23 @@ std::string ReadTextFile(const std::string& path) {
              " bytes (is it the right file?)");
   std::ifstream in(path, std::ios::binary);
   if (!in) HB_THROW(path, ": cannot open it for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Read straight into the string at the size the file has; a file that
+  // grew meanwhile is read on to its end, within the same bound.
+  std::string text(ec ? 0 : static_cast<size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<size_t>(in.gcount()));
   if (in.bad()) HB_THROW(path, ": read error");
-  return ss.str();
+  char chunk[65536];
+  while (in) {
+    in.read(chunk, sizeof chunk);
+    if (in.gcount() <= 0) break;
+    text.append(chunk, static_cast<size_t>(in.gcount()));
+    if (text.size() > kMaxTextFileBytes)
+      HB_THROW(path, ": more than ", kMaxTextFileBytes,
+               " bytes; text inputs are at most that (is it the right file?)");
+  }
+  if (in.bad()) HB_THROW(path, ": read error");
+  return text;
 }
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text) {

@@ -2,14 +2,17 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
-#include <sstream>
+#include <string_view>
+#include <unordered_map>
 
 #include "core/error.h"
 #include "core/input_limits.h"
@@ -179,10 +182,12 @@ std::vector<std::pair<long long, std::string>> FrameFiles(const std::string& dir
   return files;
 }
 
-double Number(const json& v, const std::string& where) {
+// A JSON number (null = NaN); `where()` names it, built only for an error.
+template <typename Where>
+double Number(const json& v, const Where& where) {
+  if (v.is_number()) return v.get<double>();
   if (v.is_null()) return kNaN;
-  if (!v.is_number()) HB_THROW(where, " is ", v.type_name(), ", not a number");
-  return v.get<double>();
+  HB_THROW(where(), " is ", v.type_name(), ", not a number");
 }
 
 Detection2D MakeDetection(double u, double v, double c) {
@@ -213,9 +218,10 @@ std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string
                3 * num_keypoints, " (", num_keypoints, " keypoints of ", layout_name, ")");
     Person person(num_keypoints);
     for (size_t j = 0; j < num_keypoints; ++j) {
-      const double u = Number(arr[3 * j], StrCat(where, "[", 3 * j, "]"));
-      const double v = Number(arr[3 * j + 1], StrCat(where, "[", 3 * j + 1, "]"));
-      const double c = Number(arr[3 * j + 2], StrCat(where, "[", 3 * j + 2, "]"));
+      const auto at = [&](size_t k) { return StrCat(where, "[", k, "]"); };
+      const double u = Number(arr[3 * j], [&] { return at(3 * j); });
+      const double v = Number(arr[3 * j + 1], [&] { return at(3 * j + 1); });
+      const double c = Number(arr[3 * j + 2], [&] { return at(3 * j + 2); });
       if (c < 0 || c > 1)
         HB_THROW(where, "[", 3 * j + 2, "] = ", c, ": a confidence must be in [0, 1]");
       const bool zero = u == 0 || v == 0;
@@ -250,12 +256,12 @@ Person ReadMmposeInstance(const json& inst, const std::string& where, size_t num
   }
   Person person(num_keypoints);
   for (size_t j = 0; j < num_keypoints; ++j) {
-    const std::string w = StrCat(where, ".keypoints[", j, "]");
+    const auto w = [&] { return StrCat(where, ".keypoints[", j, "]"); };
     if (!pts[j].is_array() || pts[j].size() < 2 || pts[j].size() > 3)
-      HB_THROW(w, " must be [x, y] or [x, y, score]");
+      HB_THROW(w(), " must be [x, y] or [x, y, score]");
     double s;
     if (scores)
-      s = Number((*scores)[j], StrCat(where, ".keypoint_scores[", j, "]"));
+      s = Number((*scores)[j], [&] { return StrCat(where, ".keypoint_scores[", j, "]"); });
     else if (pts[j].size() == 3)
       s = Number(pts[j][2], w);
     else
@@ -361,29 +367,157 @@ CameraFrames ReadMmposeCamera(const std::string& path, const std::string& camera
   return cam;
 }
 
-std::string Trim(const std::string& s) {
+std::string_view Trim(std::string_view s) {
   size_t a = 0, b = s.size();
   while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
   while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
   return s.substr(a, b - a);
 }
 
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(Trim(cell));
-  if (!line.empty() && line.back() == ',') out.push_back("");
-  return out;
+// The comma-separated cells of a line, trimmed, into `out` (views into line;
+// a trailing comma gives a last empty cell).
+void SplitComma(std::string_view line, std::vector<std::string_view>* out) {
+  out->clear();
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos) {
+      if (start < line.size() || (!line.empty() && line.back() == ',')) out->push_back(Trim(line.substr(start)));
+      return;
+    }
+    out->push_back(Trim(line.substr(start, comma - start)));
+    start = comma + 1;
+  }
 }
 
-double CsvNumber(const std::string& cell, const std::string& where, const std::string& column) {
+// `where()` names the file and line, built only for an error.
+template <typename Where>
+double CsvNumber(std::string_view cell, const Where& where, const char* column) {
   if (cell.empty() || cell == "nan" || cell == "NaN" || cell == "NAN") return kNaN;
-  char* end = nullptr;
-  const double v = std::strtod(cell.c_str(), &end);
-  if (end != cell.c_str() + cell.size())
-    HB_THROW(where, ": column ", column, " = '", cell, "' is not a number");
+  double v = 0;
+  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+  if (ec == std::errc() && end == cell.data() + cell.size()) return v;
+  // What from_chars does not take but strtod does ("+1.5", hex floats, a
+  // value out of range): the slow path decides.
+  const std::string copy(cell);
+  char* stop = nullptr;
+  v = std::strtod(copy.c_str(), &stop);
+  if (stop != copy.c_str() + copy.size())
+    HB_THROW(where(), ": column ", column, " = '", copy, "' is not a number");
   return v;
+}
+
+template <typename Where>
+int64_t CsvFrame(std::string_view cell, const Where& where) {
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+  if (ec == std::errc() && end == cell.data() + cell.size() && v >= 0 && v <= kMaxFrameId) return v;
+  return ParseIntegerOrThrow(cell, 0, kMaxFrameId, where() + ": frame", "a frame index");
+}
+
+// One camera's rows as read: a person per frame id, and which of its
+// keypoints have a row (a second row for one is an error).
+struct CsvCamera {
+  std::map<long long, size_t> index;  // frame id -> position in persons
+  std::vector<Person> persons;
+  std::vector<std::vector<uint8_t>> seen;
+  long long last_frame = -1;  // rows mostly come in frame order: the last one's position
+  size_t last_index = 0;
+  size_t At(long long frame, size_t num_keypoints) {
+    if (frame == last_frame) return last_index;
+    auto [it, added] = index.emplace(frame, persons.size());
+    if (added) {
+      persons.emplace_back(num_keypoints, Detection2D{kNaN, kNaN, 0.0});
+      seen.emplace_back(num_keypoints, 0);
+    }
+    last_frame = frame;
+    last_index = it->second;
+    return last_index;
+  }
+};
+
+// The header's columns (the last of a repeated name counts), their positions.
+struct CsvColumns {
+  size_t frame = 0, camera = 0, keypoint = 0, u = 0, v = 0, confidence = 0;
+  size_t count = 0;  // distinct names in the header
+};
+
+CsvColumns ReadCsvHeader(const std::vector<std::string_view>& cells, std::string_view line,
+                         const std::string& where) {
+  std::map<std::string_view, size_t> col;
+  for (size_t i = 0; i < cells.size(); ++i) col[cells[i]] = i;
+  const std::vector<std::string> needed = {"frame", "camera", "keypoint", "u", "v", "confidence"};
+  for (const std::string& n : needed)
+    if (!col.count(n))
+      HB_THROW(where, ": the header '", std::string(line), "' lacks the column '", n,
+               "' (needed: ", Join(needed, ","), ")");
+  CsvColumns c;
+  c.frame = col["frame"];
+  c.camera = col["camera"];
+  c.keypoint = col["keypoint"];
+  c.u = col["u"];
+  c.v = col["v"];
+  c.confidence = col["confidence"];
+  c.count = col.size();
+  return c;
+}
+
+// The rows of one CSV file into `cams`.
+void ReadCsvFile(const std::string& file, const Rig& rig,
+                 const std::vector<std::string>& file_keypoints,
+                 const std::unordered_map<std::string_view, size_t>& keypoint_index,
+                 std::vector<CsvCamera>* cams) {
+  std::error_code ec;
+  if (fs::is_directory(file, ec))
+    HB_THROW("precomputed: CSV file ", file, ": is a directory, expected a file");
+  std::ifstream in(file);
+  if (!in) HB_THROW("precomputed: cannot open CSV file ", file, ParentListing(file));
+  const std::vector<std::string> names = rig.Names();
+  std::string line;
+  int line_no = 0;
+  std::optional<CsvColumns> col;
+  std::vector<std::string_view> cells;
+  const auto where = [&] { return StrCat(file, ":", line_no); };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    // A UTF-8 byte-order mark (spreadsheet programs write one).
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+    const std::string_view t = Trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    SplitComma(t, &cells);
+    if (!col) {
+      col = ReadCsvHeader(cells, t, where());
+      continue;
+    }
+    if (cells.size() != col->count)
+      HB_THROW(where(), ": ", cells.size(), " columns, the header has ", col->count);
+    const long long frame = CsvFrame(cells[col->frame], where);
+    const std::string_view camera = cells[col->camera];
+    size_t c = 0;
+    while (c < names.size() && names[c] != camera) ++c;
+    if (c == names.size())
+      HB_THROW(where(), ": ", UnknownNameMessage("camera", camera, names), " (the rig's cameras)");
+    const std::string_view kp = cells[col->keypoint];
+    const auto kit = keypoint_index.find(kp);
+    if (kit == keypoint_index.end())
+      HB_THROW(where(), ": ", UnknownNameMessage("keypoint", kp, file_keypoints));
+    const size_t j = kit->second;
+    CsvCamera& cam = (*cams)[c];
+    const size_t i = cam.At(frame, file_keypoints.size());
+    if (cam.seen[i][j])
+      HB_THROW(where(), ": a second row for frame ", frame, ", camera ", camera, ", keypoint ", kp);
+    cam.seen[i][j] = 1;
+    const double u = CsvNumber(cells[col->u], where, "u");
+    const double v = CsvNumber(cells[col->v], where, "v");
+    double conf = CsvNumber(cells[col->confidence], where, "confidence");
+    if (std::isnan(conf)) conf = 0;
+    if (conf < 0 || conf > 1)
+      HB_THROW(where(), ": confidence = ", cells[col->confidence], " is outside [0, 1]");
+    cam.persons[i][j] = MakeDetection(u, v, conf);
+  }
+  if (!col)
+    HB_THROW(file, ": empty CSV file (needs the header frame,camera,keypoint,u,v,confidence)");
 }
 
 // All cameras from one or more CSV files, one person per frame; the frame
@@ -391,72 +525,17 @@ double CsvNumber(const std::string& cell, const std::string& where, const std::s
 std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const Rig& rig,
                                   const std::vector<std::string>& file_keypoints) {
   const size_t C = rig.size();
-  std::vector<std::map<long long, Person>> rows(C);
-  std::set<std::tuple<size_t, long long, size_t>> seen;
-  for (const std::string& file : files) {
-    std::error_code ec;
-    if (fs::is_directory(file, ec))
-      HB_THROW("precomputed: CSV file ", file, ": is a directory, expected a file");
-    std::ifstream in(file);
-    if (!in) HB_THROW("precomputed: cannot open CSV file ", file, ParentListing(file));
-    std::string line;
-    int line_no = 0;
-    std::map<std::string, size_t> col;
-    const std::vector<std::string> needed = {"frame", "camera", "keypoint", "u", "v", "confidence"};
-    while (std::getline(in, line)) {
-      ++line_no;
-      if (!line.empty() && line.back() == '\r') line.pop_back();
-      // A UTF-8 byte-order mark (spreadsheet programs write one).
-      if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
-      const std::string t = Trim(line);
-      if (t.empty() || t[0] == '#') continue;
-      const std::vector<std::string> cells = SplitComma(t);
-      const std::string where = StrCat(file, ":", line_no);
-      if (col.empty()) {
-        for (size_t i = 0; i < cells.size(); ++i) col[cells[i]] = i;
-        for (const std::string& n : needed)
-          if (!col.count(n))
-            HB_THROW(where, ": the header '", t, "' lacks the column '", n,
-                     "' (needed: ", Join(needed, ","), ")");
-        continue;
-      }
-      if (cells.size() != col.size())
-        HB_THROW(where, ": ", cells.size(), " columns, the header has ", col.size());
-      const std::string& frame_text = cells[col["frame"]];
-      const long long frame = ParseIntegerOrThrow(frame_text, 0, kMaxFrameId, where + ": frame",
-                                                  "a frame index");
-      const std::string& camera = cells[col["camera"]];
-      const std::vector<std::string> names = rig.Names();
-      const auto cit = std::find(names.begin(), names.end(), camera);
-      if (cit == names.end())
-        HB_THROW(where, ": ", UnknownNameMessage("camera", camera, names), " (the rig's cameras)");
-      const size_t c = cit - names.begin();
-      const std::string& kp = cells[col["keypoint"]];
-      const auto kit = std::find(file_keypoints.begin(), file_keypoints.end(), kp);
-      if (kit == file_keypoints.end())
-        HB_THROW(where, ": ", UnknownNameMessage("keypoint", kp, file_keypoints));
-      const size_t j = kit - file_keypoints.begin();
-      if (!seen.insert({c, frame, j}).second)
-        HB_THROW(where, ": a second row for frame ", frame, ", camera ", camera, ", keypoint ", kp);
-      const double u = CsvNumber(cells[col["u"]], where, "u");
-      const double v = CsvNumber(cells[col["v"]], where, "v");
-      double conf = CsvNumber(cells[col["confidence"]], where, "confidence");
-      if (std::isnan(conf)) conf = 0;
-      if (conf < 0 || conf > 1)
-        HB_THROW(where, ": confidence = ", cells[col["confidence"]], " is outside [0, 1]");
-      Person& person = rows[c][frame];
-      if (person.empty()) person.assign(file_keypoints.size(), Detection2D{kNaN, kNaN, 0.0});
-      person[j] = MakeDetection(u, v, conf);
-    }
-    if (col.empty()) HB_THROW(file, ": empty CSV file (needs the header ", Join(needed, ","), ")");
-  }
+  std::unordered_map<std::string_view, size_t> keypoint_index;
+  for (size_t j = 0; j < file_keypoints.size(); ++j) keypoint_index.emplace(file_keypoints[j], j);
+  std::vector<CsvCamera> cams(C);
+  for (const std::string& file : files) ReadCsvFile(file, rig, file_keypoints, keypoint_index, &cams);
   std::vector<CameraFrames> out(C);
   for (size_t c = 0; c < C; ++c) {
-    if (rows[c].empty())
+    if (cams[c].persons.empty())
       HB_THROW("precomputed: ", Join(files, ", "), " has no rows for camera '", rig[c].name(), "'");
-    for (auto& [t, person] : rows[c]) {
+    for (const auto& [t, i] : cams[c].index) {
       out[c].ids.push_back(t);
-      out[c].persons.push_back({std::move(person)});
+      out[c].persons.push_back({std::move(cams[c].persons[i])});
     }
   }
   return out;
