@@ -2,7 +2,7 @@
 
 // The end-to-end objective of paper section F.4, shared by both trajectory
 // representations of the `end_to_end` method (B-spline / Levenberg-Marquardt
-// in methods/end_to_end.h, MLP / AdamW in methods/mlp_trajectory.h) so that
+// in methods/bspline_trajectory.h, MLP / AdamW in methods/mlp_trajectory.h) so that
 // both minimise, and report, the same number (docs/methods/end_to_end.md):
 //
 //   L     = L_Pi + offset_weight * L_beta
