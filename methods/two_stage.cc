@@ -136,6 +136,223 @@ SolveOutcome SolveFromGuesses(const KinematicModel& model, const Eigen::VectorXd
   return best_outcome;
 }
 
+// Stage 2's output: the marker tracks after the median filter and the gap
+// filling, and what each frame can be fitted to.
+struct MarkerTracks {
+  Points3D tracks;             // [T][M]
+  std::vector<bool> usable;    // [T * M]
+  std::vector<double> confidence;  // [T * M]
+  std::vector<bool> was_filled;    // [T * M] filled over a gap
+  int filled = 0;                  // points filled over gaps
+  std::vector<MarkerTargets> targets;  // [T]
+  std::vector<bool> enough;    // [T] enough targets to fit the frame
+  std::vector<bool> measured;  // [T] ... without the points filled over gaps
+};
+
+// 2. Marker tracks from the triangulated keypoints: median filter over the
+// usable points, then short gaps; the IK targets of every frame.
+MarkerTracks BuildMarkerTracks(const Observations2D& observations, const Reconstruction& tri,
+                               const std::vector<int>& marker_of, int M,
+                               const TwoStageOptions& options) {
+  const int T = observations.num_frames();
+  MarkerTracks out;
+  out.tracks = Points3D(T, M);
+  out.usable.assign(static_cast<size_t>(T) * M, false);
+  out.confidence.assign(static_cast<size_t>(T) * M, 0.0);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < observations.num_keypoints(); ++j) {
+      const int m = marker_of[j];
+      if (m < 0 || tri.status(t, j) != PointStatus::kValid) continue;
+      const double c = tri.point_confidence[static_cast<size_t>(t) * observations.num_keypoints() + j];
+      if (!(c >= options.min_point_confidence) || !(c > 0)) continue;
+      const size_t i = static_cast<size_t>(t) * M + m;
+      out.tracks.at(t, m) = tri.keypoints_in_world.at(t, j);
+      out.usable[i] = true;
+      out.confidence[i] = c;
+    }
+  out.filled = FilterTracks(&out.tracks, &out.usable, options.median_window, options.max_gap_frames,
+                            &out.confidence, &out.was_filled);
+  out.targets.resize(T);
+  out.enough.assign(T, false);
+  out.measured.assign(T, false);
+  for (int t = 0; t < T; ++t) {
+    MarkerTargets& g = out.targets[t];
+    g.points = MarkerPoints::Zero(M, 3);
+    g.weights = Eigen::VectorXd::Zero(M);
+    for (int m = 0; m < M; ++m) {
+      const size_t i = static_cast<size_t>(t) * M + m;
+      if (!out.usable[i]) continue;
+      g.points.row(m) = out.tracks.at(t, m).transpose();
+      g.weights[m] = out.confidence[i];
+    }
+    out.enough[t] = g.NumActive() >= options.min_markers;
+    int direct = 0;
+    for (int m = 0; m < M; ++m)
+      direct += g.weights[m] > 0 && !out.was_filled[static_cast<size_t>(t) * M + m];
+    out.measured[t] = direct >= options.min_markers;
+  }
+  return out;
+}
+
+// Stage 3's output.
+struct StaticScaling {
+  std::vector<int> statics;                 // the static frames, in order
+  std::vector<Eigen::VectorXd> static_poses;  // their fitted poses
+  SolveOutcome scaled;
+};
+
+// 3. Scaling on the frames with least marker motion: IK on each from the
+// restarts, then the joint scaling solve; sets fit->scales and offsets and
+// adds the iterations to *iterations. Throws hb::Error when no frame has
+// enough markers or the scaling solve fails.
+StaticScaling ScaleOnStaticFrames(const KinematicModel& model, const MarkerTracks& tracks,
+                                  const Observability& gauge, const std::vector<int>& held,
+                                  const SolveLimits& ik_limits, const TwoStageOptions& options,
+                                  ModelFit* fit, int* iterations) {
+  StaticScaling out;
+  out.statics = SelectStaticFrames(tracks.tracks, tracks.usable, options.min_markers,
+                                   options.num_static_frames, options.static_frame_spacing);
+  if (out.statics.empty())
+    HB_THROW("two_stage: no frame has at least min_markers = ", options.min_markers,
+             " triangulated markers (of ", tracks.tracks.num_frames(),
+             " frames); nothing to scale the model on");
+  std::vector<MarkerTargets> static_targets;
+  for (int t : out.statics) {
+    Eigen::VectorXd q;
+    SolveFromGuesses(model, fit->scales, fit->offsets, tracks.targets[t], ik_limits,
+                     InitialGuesses(model, fit->scales, fit->offsets, tracks.targets[t],
+                                    options.first_frame_restarts, held),
+                     held, &q, iterations);
+    if (q.size() == 0) q = model.NeutralCoordinates();
+    static_targets.push_back(tracks.targets[t]);
+    out.static_poses.push_back(q);
+  }
+  ScalingSettings scaling;
+  scaling.marker_sigma_m = options.marker_sigma_m;
+  scaling.offset_sigma_m = options.offset_sigma_m;
+  scaling.min_scale = options.min_scale;
+  scaling.max_scale = options.max_scale;
+  scaling.limits = ik_limits;
+  scaling.limits.max_iterations = options.scaling_max_iterations;
+  scaling.held_coordinates = held;
+  scaling.held_scales = gauge.UnobservedScales();
+  out.scaled = FitScaling(model, static_targets, scaling, &fit->scales, &fit->offsets, &out.static_poses);
+  *iterations += out.scaled.iterations;
+  if (!out.scaled.usable)
+    HB_THROW("two_stage: the scaling solve on frames [", Join([&] {
+               std::vector<std::string> v;
+               for (int t : out.statics) v.push_back(std::to_string(t));
+               return v;
+             }(), ", "), "] failed: ", out.scaled.message);
+  return out;
+}
+
+// Stage 4's totals over the per-frame IK solves.
+struct IkTotals {
+  double initial_cost = 0, final_cost = 0;
+  int not_converged = 0, solves = 0;
+};
+
+// 4. Per-frame IK, outward from the first static frame, warm-started from
+// the last fitted frame; after a skipped stretch the restarts are tried too.
+// Fills fit->coordinates, frame_status and frame_converged of the fitted
+// frames and adds the iterations to *iterations.
+IkTotals SweepIk(const KinematicModel& model, const MarkerTracks& tracks,
+                 const StaticScaling& scaling, const std::vector<int>& held,
+                 const SolveLimits& ik_limits, const TwoStageOptions& options, ModelFit* fit,
+                 int* iterations) {
+  const int T = tracks.tracks.num_frames();
+  IkTotals totals;
+  auto sweep = [&](int from, int to, int step, Eigen::VectorXd warm) {
+    bool previous_fitted = true;
+    for (int t = from; t != to; t += step) {
+      if (!tracks.enough[t]) {
+        previous_fitted = false;
+        continue;
+      }
+      std::vector<Eigen::VectorXd> guesses{warm};
+      if (!previous_fitted) {
+        const std::vector<Eigen::VectorXd> more = InitialGuesses(
+            model, fit->scales, fit->offsets, tracks.targets[t], options.first_frame_restarts, held);
+        guesses.insert(guesses.end(), more.begin(), more.end());
+      }
+      Eigen::VectorXd q;
+      const SolveOutcome o = SolveFromGuesses(model, fit->scales, fit->offsets, tracks.targets[t],
+                                              ik_limits, guesses, held, &q, iterations);
+      if (!o.usable) {
+        previous_fitted = false;
+        continue;
+      }
+      fit->coordinates.row(t) = q.transpose();
+      // A frame that has enough targets only thanks to filled points is
+      // fitted, but to interpolated data.
+      fit->frame_status[t] = tracks.measured[t] ? PointStatus::kValid : PointStatus::kInterpolated;
+      totals.initial_cost += o.initial_cost;
+      totals.final_cost += o.final_cost;
+      totals.not_converged += !o.converged;
+      ++totals.solves;
+      fit->frame_converged[t] = o.converged ? 1 : 0;
+      warm = q;
+      previous_fitted = true;
+    }
+  };
+  const int first_static = scaling.statics.front();
+  sweep(first_static, T, 1, scaling.static_poses.front());
+  const Eigen::VectorXd backward_warm =
+      fit->frame_status[first_static] == PointStatus::kValid
+          ? Eigen::VectorXd(fit->coordinates.row(first_static).transpose())
+          : scaling.static_poses.front();
+  sweep(first_static - 1, -1, -1, backward_warm);
+  return totals;
+}
+
+// Unfitted frames: linear interpolation of the coordinates between fitted
+// neighbours over at most max_gap_frames frames, else failed (NaN). Returns
+// the number of interpolated frames (those IK fitted to filled points
+// included).
+int InterpolateUnfittedFrames(int max_gap_frames, ModelFit* fit) {
+  const int T = static_cast<int>(fit->frame_status.size());
+  std::vector<bool> fitted(T);
+  for (int t = 0; t < T; ++t) fitted[t] = fit->frame_status[t] != PointStatus::kFailed;
+  int interpolated = 0;
+  for (int t = 0; t < T; ++t) interpolated += fit->frame_status[t] == PointStatus::kInterpolated;
+  for (int t = 0; t < T;) {
+    if (fitted[t]) {
+      ++t;
+      continue;
+    }
+    const int begin = t;
+    while (t < T && !fitted[t]) ++t;
+    if (begin == 0 || t == T || t - begin > max_gap_frames) continue;
+    for (int u = begin; u < t; ++u) {
+      const double a = static_cast<double>(u - (begin - 1)) / (t - (begin - 1));
+      fit->coordinates.row(u) = (1 - a) * fit->coordinates.row(begin - 1) + a * fit->coordinates.row(t);
+      fit->frame_status[u] = PointStatus::kInterpolated;
+      ++interpolated;
+    }
+  }
+  return interpolated;
+}
+
+// The marker noise the fit actually has: the RMS residual per component of
+// the fitted frames' targets (floor 0.1 mm); 0 when no frame is valid.
+double MarkerResidualSigma(const KinematicModel& model, const ModelFit& fit,
+                           const std::vector<MarkerTargets>& targets) {
+  double sum_sq = 0;
+  int64_t residuals = 0;
+  for (size_t t = 0; t < fit.frame_status.size(); ++t) {
+    if (fit.frame_status[t] != PointStatus::kValid) continue;
+    const MarkerPoints x =
+        model.Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
+    for (int m = 0; m < model.num_markers(); ++m)
+      if (targets[t].weights[m] > 0) {
+        sum_sq += (x.row(m) - targets[t].points.row(m)).squaredNorm();
+        residuals += 3;
+      }
+  }
+  return residuals > 0 ? std::max(1e-4, std::sqrt(sum_sq / residuals)) : 0;
+}
+
 }  // namespace
 
 ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
@@ -162,48 +379,14 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   tri_options.num_threads = options.num_threads;
   const Reconstruction tri = RobustTriangulationMethod(tri_options).Reconstruct(input);
 
-  // 2. Marker tracks: median filter over the usable points, then short gaps.
-  Points3D tracks(T, M);
-  std::vector<bool> usable(static_cast<size_t>(T) * M, false);
-  std::vector<double> confidence(static_cast<size_t>(T) * M, 0.0);
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < observations.num_keypoints(); ++j) {
-      const int m = marker_of[j];
-      if (m < 0 || tri.status(t, j) != PointStatus::kValid) continue;
-      const double c = tri.point_confidence[static_cast<size_t>(t) * observations.num_keypoints() + j];
-      if (!(c >= options.min_point_confidence) || !(c > 0)) continue;
-      const size_t i = static_cast<size_t>(t) * M + m;
-      tracks.at(t, m) = tri.keypoints_in_world.at(t, j);
-      usable[i] = true;
-      confidence[i] = c;
-    }
-  std::vector<bool> was_filled;
-  const int filled = FilterTracks(&tracks, &usable, options.median_window, options.max_gap_frames,
-                                  &confidence, &was_filled);
-  std::vector<MarkerTargets> targets(T);
-  std::vector<bool> enough(T, false);    // enough targets to fit the frame
-  std::vector<bool> measured(T, false);  // ... without the points filled over gaps
-  for (int t = 0; t < T; ++t) {
-    MarkerTargets& g = targets[t];
-    g.points = MarkerPoints::Zero(M, 3);
-    g.weights = Eigen::VectorXd::Zero(M);
-    for (int m = 0; m < M; ++m) {
-      const size_t i = static_cast<size_t>(t) * M + m;
-      if (!usable[i]) continue;
-      g.points.row(m) = tracks.at(t, m).transpose();
-      g.weights[m] = confidence[i];
-    }
-    enough[t] = g.NumActive() >= options.min_markers;
-    int direct = 0;
-    for (int m = 0; m < M; ++m) direct += g.weights[m] > 0 && !was_filled[static_cast<size_t>(t) * M + m];
-    measured[t] = direct >= options.min_markers;
-  }
+  // 2. Marker tracks and the IK targets.
+  const MarkerTracks tracks = BuildMarkerTracks(observations, tri, marker_of, M, options);
 
   // Which coordinates and scale groups the markers with data determine; the
   // others are held at their neutral values (methods/observability.h).
   std::vector<bool> observed(M, false);
-  for (size_t i = 0; i < usable.size(); ++i)
-    if (usable[i]) observed[i % M] = true;
+  for (size_t i = 0; i < tracks.usable.size(); ++i)
+    if (tracks.usable[i]) observed[i % M] = true;
   ObservabilityOptions observability;
   observability.offset_sigma_m = options.offset_sigma_m;
   const Observability gauge = UnobservedParameters(model, observed, observability);
@@ -216,117 +399,19 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   fit.frame_status.assign(T, PointStatus::kFailed);
   fit.frame_converged.assign(T, 0);
   int iterations = 0;
-  bool converged = true;
 
   // 3. Scaling on the frames with least marker motion.
-  const std::vector<int> statics = SelectStaticFrames(
-      tracks, usable, options.min_markers, options.num_static_frames, options.static_frame_spacing);
-  if (statics.empty())
-    HB_THROW("two_stage: no frame has at least min_markers = ", options.min_markers,
-             " triangulated markers (of ", T, " frames); nothing to scale the model on");
   SolveLimits ik_limits;
   ik_limits.max_iterations = options.ik_max_iterations;
   ik_limits.function_tolerance = options.function_tolerance;
   ik_limits.parameter_tolerance = options.parameter_tolerance;
-  std::vector<MarkerTargets> static_targets;
-  std::vector<Eigen::VectorXd> static_poses;
-  for (int t : statics) {
-    Eigen::VectorXd q;
-    SolveFromGuesses(model, fit.scales, fit.offsets, targets[t], ik_limits,
-                     InitialGuesses(model, fit.scales, fit.offsets, targets[t],
-                                    options.first_frame_restarts, held),
-                     held, &q, &iterations);
-    if (q.size() == 0) q = model.NeutralCoordinates();
-    static_targets.push_back(targets[t]);
-    static_poses.push_back(q);
-  }
-  ScalingSettings scaling;
-  scaling.marker_sigma_m = options.marker_sigma_m;
-  scaling.offset_sigma_m = options.offset_sigma_m;
-  scaling.min_scale = options.min_scale;
-  scaling.max_scale = options.max_scale;
-  scaling.limits = ik_limits;
-  scaling.limits.max_iterations = options.scaling_max_iterations;
-  scaling.held_coordinates = held;
-  scaling.held_scales = gauge.UnobservedScales();
-  const SolveOutcome scaled =
-      FitScaling(model, static_targets, scaling, &fit.scales, &fit.offsets, &static_poses);
-  iterations += scaled.iterations;
-  converged = converged && scaled.converged;
-  if (!scaled.usable)
-    HB_THROW("two_stage: the scaling solve on frames [", Join([&] {
-               std::vector<std::string> v;
-               for (int t : statics) v.push_back(std::to_string(t));
-               return v;
-             }(), ", "), "] failed: ", scaled.message);
+  const StaticScaling scaling =
+      ScaleOnStaticFrames(model, tracks, gauge, held, ik_limits, options, &fit, &iterations);
 
-  // 4. Per-frame IK, outward from the first static frame, warm-started from
-  // the last fitted frame; after a skipped stretch the restarts are tried too.
-  double initial_cost = 0, final_cost = 0;
-  int not_converged = 0, ik_solves = 0;
-  auto sweep = [&](int from, int to, int step, Eigen::VectorXd warm) {
-    bool previous_fitted = true;
-    for (int t = from; t != to; t += step) {
-      if (!enough[t]) {
-        previous_fitted = false;
-        continue;
-      }
-      std::vector<Eigen::VectorXd> guesses{warm};
-      if (!previous_fitted) {
-        const std::vector<Eigen::VectorXd> more = InitialGuesses(
-            model, fit.scales, fit.offsets, targets[t], options.first_frame_restarts, held);
-        guesses.insert(guesses.end(), more.begin(), more.end());
-      }
-      Eigen::VectorXd q;
-      const SolveOutcome o = SolveFromGuesses(model, fit.scales, fit.offsets, targets[t], ik_limits,
-                                              guesses, held, &q, &iterations);
-      if (!o.usable) {
-        previous_fitted = false;
-        continue;
-      }
-      fit.coordinates.row(t) = q.transpose();
-      // A frame that has enough targets only thanks to filled points is
-      // fitted, but to interpolated data.
-      fit.frame_status[t] = measured[t] ? PointStatus::kValid : PointStatus::kInterpolated;
-      initial_cost += o.initial_cost;
-      final_cost += o.final_cost;
-      not_converged += !o.converged;
-      ++ik_solves;
-      fit.frame_converged[t] = o.converged ? 1 : 0;
-      warm = q;
-      previous_fitted = true;
-    }
-  };
-  const int first_static = statics.front();
-  sweep(first_static, T, 1, static_poses.front());
-  const Eigen::VectorXd backward_warm =
-      fit.frame_status[first_static] == PointStatus::kValid
-          ? Eigen::VectorXd(fit.coordinates.row(first_static).transpose())
-          : static_poses.front();
-  sweep(first_static - 1, -1, -1, backward_warm);
-  converged = converged && not_converged == 0;
-
-  // Unfitted frames: linear interpolation of the coordinates between fitted
-  // neighbours over at most max_gap_frames frames, else failed (NaN).
-  std::vector<bool> fitted(T);
-  for (int t = 0; t < T; ++t) fitted[t] = fit.frame_status[t] != PointStatus::kFailed;
-  int interpolated = 0;
-  for (int t = 0; t < T; ++t) interpolated += fit.frame_status[t] == PointStatus::kInterpolated;
-  for (int t = 0; t < T;) {
-    if (fitted[t]) {
-      ++t;
-      continue;
-    }
-    const int begin = t;
-    while (t < T && !fitted[t]) ++t;
-    if (begin == 0 || t == T || t - begin > options.max_gap_frames) continue;
-    for (int u = begin; u < t; ++u) {
-      const double a = static_cast<double>(u - (begin - 1)) / (t - (begin - 1));
-      fit.coordinates.row(u) = (1 - a) * fit.coordinates.row(begin - 1) + a * fit.coordinates.row(t);
-      fit.frame_status[u] = PointStatus::kInterpolated;
-      ++interpolated;
-    }
-  }
+  // 4. Per-frame IK, then the unfitted frames.
+  const IkTotals ik = SweepIk(model, tracks, scaling, held, ik_limits, options, &fit, &iterations);
+  const bool converged = scaling.scaled.converged && ik.not_converged == 0;
+  const int interpolated = InterpolateUnfittedFrames(options.max_gap_frames, &fit);
   int valid = 0, failed = 0;
   for (PointStatus s : fit.frame_status) {
     valid += s == PointStatus::kValid;
@@ -334,35 +419,24 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   }
 
   fit.summary.iterations = iterations;
-  fit.summary.initial_cost = initial_cost;
-  fit.summary.final_cost = final_cost;
+  fit.summary.initial_cost = ik.initial_cost;
+  fit.summary.final_cost = ik.final_cost;
   fit.summary.converged = converged;
-  fit.summary.solves = ik_solves + 1;
-  fit.summary.solves_not_converged = not_converged + (scaled.converged ? 0 : 1);
-  // The strength of the fit at the marker noise it actually has: the RMS
-  // residual per component of the fitted frames' targets (floor 0.1 mm).
-  double sum_sq = 0;
-  int64_t residuals = 0;
-  for (int t = 0; t < T; ++t) {
-    if (fit.frame_status[t] != PointStatus::kValid) continue;
-    const MarkerPoints x =
-        model.Markers(fit.coordinates.row(t).transpose(), fit.scales, fit.offsets);
-    for (int m = 0; m < M; ++m)
-      if (targets[t].weights[m] > 0) {
-        sum_sq += (x.row(m) - targets[t].points.row(m)).squaredNorm();
-        residuals += 3;
-      }
-  }
-  if (residuals > 0) observability.marker_sigma_m = std::max(1e-4, std::sqrt(sum_sq / residuals));
+  fit.summary.solves = ik.solves + 1;
+  fit.summary.solves_not_converged = ik.not_converged + (scaling.scaled.converged ? 0 : 1);
+  // The strength of the fit at the marker noise it actually has.
+  const double marker_sigma_m = MarkerResidualSigma(model, fit, tracks.targets);
+  if (marker_sigma_m > 0) observability.marker_sigma_m = marker_sigma_m;
   fit.observability = AnalyzeObservability(model, gauge, fit.coordinates, fit.frame_status,
-                                           fit.scales, fit.offsets, usable, observability);
+                                           fit.scales, fit.offsets, tracks.usable, observability);
   fit.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const SolveOutcome& scaled = scaling.scaled;
   fit.summary.message = StrCat(
       "frames: valid ", valid, ", interpolated ", interpolated, ", failed ", failed, " of ", T,
-      "; ", filled, " marker points filled over gaps; scaled on ", statics.size(),
+      "; ", tracks.filled, " marker points filled over gaps; scaled on ", scaling.statics.size(),
       " static frames (", scaled.converged ? "converged" : "not converged", ", cost ",
-      scaled.initial_cost, " -> ", scaled.final_cost, "); ", not_converged, " of ", ik_solves,
+      scaled.initial_cost, " -> ", scaled.final_cost, "); ", ik.not_converged, " of ", ik.solves,
       " IK frames did not converge (iteration limit ", options.ik_max_iterations, ")");
   return fit;
 }
