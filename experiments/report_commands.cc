@@ -1,7 +1,5 @@
 #include "experiments/report_commands.h"
 
-#include <mujoco/mujoco.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -11,9 +9,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <optional>
 #include <set>
 #include <tuple>
@@ -21,15 +16,12 @@
 #include "core/angles.h"
 #include "core/error.h"
 #include "experiments/experiment.h"
-#include "experiments/builtin_plugins.h"
-#include "experiments/synthetic_source.h"
+#include "experiments/report_command_internal.h"
 #include "experiments/yaml_config.h"
 #include "results/detector_metrics.h"
 #include "results/hdf5_store.h"
 #include "results/plot.h"
 #include "results/report.h"
-#include "synthetic/motions.h"
-#include "synthetic/render.h"
 
 namespace hb {
 
@@ -82,16 +74,14 @@ RecordedConfig ReadRecordedConfig(const ResultFile& file, const RunMetadata& met
   return c;
 }
 
-namespace {
+namespace report_command {
 
-// The first line of a message, at most 200 characters.
 std::string Short(const std::string& text) {
   std::string s = text.substr(0, text.find('\n'));
   if (s.size() > 200) s = s.substr(0, 197) + "...";
   return s;
 }
 
-// A file name from a label: letters, digits, '_', '-', '.'; others -> '_'.
 std::string SafeName(const std::string& s) {
   std::string out = s;
   for (char& ch : out) {
@@ -100,17 +90,26 @@ std::string SafeName(const std::string& s) {
   return out;
 }
 
+void MakeDir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) HB_THROW(dir, ": cannot create the output directory: ", ec.message());
+}
+
+}  // namespace report_command
+
+namespace {
+
+using report_command::Context;
+using report_command::MakeDir;
+using report_command::SafeName;
+using report_command::WriteOverlays;
+
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();
   if (!out) HB_THROW(path, ": cannot write");
-}
-
-void MakeDir(const std::string& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) HB_THROW(dir, ": cannot create the output directory: ", ec.message());
 }
 
 // Methods in report order: for a method table the baseline, the compared
@@ -166,16 +165,6 @@ Table2Options MakeTableOptions(const RecordedConfig& config, const ReportOptions
   t.detector_order = config.detectors;
   return t;
 }
-
-struct Context {
-  std::string path;
-  std::unique_ptr<ResultFile> file;
-  RecordedConfig config;
-  std::vector<TaskRecord> records;
-  Table2 table;
-  std::vector<std::string> methods;    // MethodOrder
-  std::vector<std::string> detectors;  // DetectorLabels
-};
 
 Context Load(const std::string& results_path, const ReportOptions& options) {
   Context ctx;
@@ -322,6 +311,64 @@ void WriteDetectorLeaderboards(const Context& ctx, const std::string& dir, Repor
         "written before they existed): no figure");
 }
 
+// One series of the joint-angle figure: the ground truth's or a method's
+// joint angles [T][Q] and their names.
+struct AngleSource {
+  std::string label;
+  std::vector<std::string> names;
+  const std::vector<double>* values;
+  const Reconstruction* rec = nullptr;  // nullptr for the ground truth
+};
+
+// The panel of one joint: a line per source that has it (ground truth black
+// and dashed, methods in the colours of their report order); a coordinate a
+// method does not determine is left out with a note.
+Panel JointAnglePanel(const std::string& joint, const std::vector<AngleSource>& sources,
+                      const Trial& trial, const std::vector<std::string>& order,
+                      const std::vector<double>& time, int T, ReportSummary* summary) {
+  Panel p;
+  p.title = joint;
+  p.x_axis.label = "time (s)";
+  p.y_axis.label = "angle (deg)";
+  p.legend = "upper right";
+  for (size_t s = 0; s < sources.size(); ++s) {
+    const auto it = std::find(sources[s].names.begin(), sources[s].names.end(), joint);
+    if (it == sources[s].names.end()) continue;
+    const size_t q = it - sources[s].names.begin();
+    const size_t Q = sources[s].names.size();
+    if (sources[s].values->size() != Q * static_cast<size_t>(T)) continue;
+    // A coordinate the method's keypoints do not determine is not a
+    // result (held at neutral, docs/methods/observability.md); a weak one
+    // is plotted with its standard deviation in the label.
+    const Reconstruction* rec = sources[s].rec;
+    const bool analysed = rec && rec->joint_determinacy.size() == Q;
+    if (analysed && rec->joint_determinacy[q] == Determinacy::kUnobserved) {
+      summary->notes.push_back("joint angles: " + sources[s].label + " does not determine " +
+                               joint + " from its keypoints (held at neutral): not plotted");
+      continue;
+    }
+    Series series;
+    series.label = sources[s].label;
+    if (analysed && rec->joint_determinacy[q] == Determinacy::kWeak &&
+        q < rec->joint_std.size()) {
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), " (weak: std %.1f deg)", RadToDeg(rec->joint_std[q]));
+      series.label += buf;
+    }
+    const bool gt = s == 0 && trial.ground_truth && sources[0].label == "ground truth";
+    const size_t color = std::find(order.begin(), order.end(), sources[s].label) - order.begin();
+    series.color = gt ? Color{0, 0, 0} : PaletteColor(static_cast<int>(color));
+    series.dashed = gt;
+    series.line_width_px = gt ? 1.5 : 2;
+    for (int t = 0; t < T; ++t) {
+      series.x.push_back(t < static_cast<int>(time.size()) ? time[t] : t);
+      series.y.push_back(RadToDeg((*sources[s].values)[t * Q + q]));
+    }
+    p.series.push_back(series);
+  }
+  return p;
+}
+
 // Fig. 4: joint angles over time, ground truth and every method that has them.
 void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, const std::string& dir,
                            ReportSummary* summary) {
@@ -347,13 +394,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
   const Observations2D obs = ctx.file->ReadObservations(trial_id, det);
   const std::vector<double>& time = obs.timestamps_s();
   const int T = obs.num_frames();
-  struct Source {
-    std::string label;
-    std::vector<std::string> names;
-    const std::vector<double>* values;
-    const Reconstruction* rec = nullptr;  // nullptr for the ground truth
-  };
-  std::vector<Source> sources;
+  std::vector<AngleSource> sources;
   if (trial.ground_truth && !trial.ground_truth->joint_names.empty()) {
     sources.push_back({"ground truth", trial.ground_truth->joint_names, &trial.ground_truth->joint_angles});
   }
@@ -387,7 +428,7 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
     return;
   }
   std::set<std::string> known;
-  for (const Source& s : sources) known.insert(s.names.begin(), s.names.end());
+  for (const AngleSource& s : sources) known.insert(s.names.begin(), s.names.end());
   const bool explicit_joints = options.joints != ReportOptions().joints;
   std::vector<std::string> joints;
   for (const std::string& j : options.joints) {
@@ -409,49 +450,8 @@ void WriteJointAngleFigure(const Context& ctx, const ReportOptions& options, con
   const int rows = static_cast<int>((joints.size() + fig.columns - 1) / fig.columns);
   fig.width_px = fig.columns == 1 ? 800 : 1100;
   fig.height_px = 60 + 300 * rows;
-  for (const std::string& joint : joints) {
-    Panel p;
-    p.title = joint;
-    p.x_axis.label = "time (s)";
-    p.y_axis.label = "angle (deg)";
-    p.legend = "upper right";
-    for (size_t s = 0; s < sources.size(); ++s) {
-      const auto it = std::find(sources[s].names.begin(), sources[s].names.end(), joint);
-      if (it == sources[s].names.end()) continue;
-      const size_t q = it - sources[s].names.begin();
-      const size_t Q = sources[s].names.size();
-      if (sources[s].values->size() != Q * static_cast<size_t>(T)) continue;
-      // A coordinate the method's keypoints do not determine is not a
-      // result (held at neutral, docs/methods/observability.md); a weak one
-      // is plotted with its standard deviation in the label.
-      const Reconstruction* rec = sources[s].rec;
-      const bool analysed = rec && rec->joint_determinacy.size() == Q;
-      if (analysed && rec->joint_determinacy[q] == Determinacy::kUnobserved) {
-        summary->notes.push_back("joint angles: " + sources[s].label + " does not determine " +
-                                 joint + " from its keypoints (held at neutral): not plotted");
-        continue;
-      }
-      Series series;
-      series.label = sources[s].label;
-      if (analysed && rec->joint_determinacy[q] == Determinacy::kWeak &&
-          q < rec->joint_std.size()) {
-        char buf[64];
-        std::snprintf(buf, sizeof(buf), " (weak: std %.1f deg)", RadToDeg(rec->joint_std[q]));
-        series.label += buf;
-      }
-      const bool gt = s == 0 && trial.ground_truth && sources[0].label == "ground truth";
-      const size_t color = std::find(order.begin(), order.end(), sources[s].label) - order.begin();
-      series.color = gt ? Color{0, 0, 0} : PaletteColor(static_cast<int>(color));
-      series.dashed = gt;
-      series.line_width_px = gt ? 1.5 : 2;
-      for (int t = 0; t < T; ++t) {
-        series.x.push_back(t < static_cast<int>(time.size()) ? time[t] : t);
-        series.y.push_back(RadToDeg((*sources[s].values)[t * Q + q]));
-      }
-      p.series.push_back(series);
-    }
-    fig.panels.push_back(p);
-  }
+  for (const std::string& joint : joints)
+    fig.panels.push_back(JointAnglePanel(joint, sources, trial, ctx.methods, time, T, summary));
   const std::string stem = "figures/joint_angles_" + SafeName(trial_id) + "_" + SafeName(det);
   WriteFigure(fig, dir + "/" + stem);
   summary->files.push_back(stem + ".png");
@@ -515,383 +515,6 @@ void WriteSweepFigure(const Context& ctx, const std::string& dir, ReportSummary*
   WriteFigure(fig, dir + "/figures/error_vs_sweep");
   summary->files.push_back("figures/error_vs_sweep.png");
   summary->files.push_back("figures/error_vs_sweep.svg");
-}
-
-// Draws the reconstruction (keypoints, skeleton) and the detections of one
-// camera and frame onto `image`, the view of `window`.
-void DrawMarks(const OverlayWindow& window, const Camera& camera, const KeypointSet& keypoints,
-               const Reconstruction& rec, const Observations2D& obs, int t, int c, double lambda,
-               cv::Mat* image) {
-  // Camera pixel centres -> view pixel centres (the view may be scaled down).
-  const double sx = static_cast<double>(window.width) / image->cols;
-  const double sy = static_cast<double>(window.height) / image->rows;
-  auto to_image = [&window, sx, sy](const Eigen::Vector2d& p) {
-    return cv::Point2d((p.x() - window.x + 0.5) / sx - 0.5, (p.y() - window.y + 0.5) / sy - 0.5);
-  };
-  const int J = std::min(keypoints.size(), rec.keypoints_in_world.num_points());
-  std::vector<std::optional<cv::Point2d>> px(J);
-  for (int j = 0; j < J && t < rec.keypoints_in_world.num_frames(); ++j) {
-    const Eigen::Vector3d p = rec.keypoints_in_world.at(t, j);
-    if (!p.allFinite() || !camera.InFront(p)) continue;
-    const Eigen::Vector2d q = camera.Project(p);
-    if (q.allFinite()) px[j] = to_image(q);
-  }
-  constexpr int kShift = 4;  // sub-pixel drawing: coordinates x 16
-  auto fixed = [](const cv::Point2d& p) { return cv::Point(cvRound(p.x * 16), cvRound(p.y * 16)); };
-  // Detections: small green crosses (confident ones only).
-  if (c < obs.num_cameras() && t < obs.num_frames()) {
-    for (int j = 0; j < std::min(J, obs.num_keypoints()); ++j) {
-      const Detection2D& d = obs.at(t, c, j);
-      if (d.IsMissing() || !(d.confidence > lambda)) continue;
-      const cv::Point2d p = to_image({d.u, d.v});
-      cv::drawMarker(*image, p, cv::Scalar(60, 200, 60), cv::MARKER_CROSS, 7, 1, cv::LINE_AA);
-    }
-  }
-  for (const auto& [a, b] : keypoints.edges()) {
-    if (a < J && b < J && px[a] && px[b]) {
-      cv::line(*image, fixed(*px[a]), fixed(*px[b]), cv::Scalar(230, 230, 230), 1, cv::LINE_AA,
-               kShift);
-    }
-  }
-  for (int j = 0; j < J; ++j) {
-    if (px[j]) cv::circle(*image, fixed(*px[j]), 3 * 16, cv::Scalar(255, 90, 20), cv::FILLED, cv::LINE_AA, kShift);
-  }
-}
-
-// The caption parts joined by two spaces, as many per line as fit the width.
-void DrawCaption(const std::vector<std::string>& parts, cv::Mat* image) {
-  constexpr double kScale = 0.45;
-  std::vector<std::string> lines;
-  for (const std::string& part : parts) {
-    const std::string longer = lines.empty() ? part : lines.back() + "  " + part;
-    int baseline = 0;
-    const int width = cv::getTextSize(longer, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline).width;
-    if (lines.empty()) {
-      lines.push_back(part);
-    } else if (width <= image->cols - 12) {
-      lines.back() = longer;
-    } else {
-      lines.push_back(part);
-    }
-  }
-  // White on a dark outline: readable on bright and dark frames.
-  for (size_t i = 0; i < lines.size(); ++i) {
-    const cv::Point at(6, 16 + 16 * static_cast<int>(i));
-    cv::putText(*image, lines[i], at, cv::FONT_HERSHEY_SIMPLEX, kScale, cv::Scalar(0, 0, 0), 3,
-                cv::LINE_AA);
-    cv::putText(*image, lines[i], at, cv::FONT_HERSHEY_SIMPLEX, kScale, cv::Scalar(255, 255, 255),
-                1, cv::LINE_AA);
-  }
-}
-
-// The frames of one camera's video, as the overlays ask for them: in
-// increasing order, with one jump back (the PNG frames, then the MJPG
-// video). Frames are grabbed one after another and the file is reopened to go
-// back, because seeking with CAP_PROP_POS_FRAMES lands on a key frame rather
-// than the frame asked for with some codecs and containers.
-class VideoFrames {
- public:
-  // `width` x `height`: the camera's calibrated image size, px.
-  VideoFrames(std::string path, int width, int height)
-      : path_(std::move(path)), width_(width), height_(height), capture_(path_) {}
-  bool IsOpened() const { return capture_.isOpened(); }
-  int video_width() const { return static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_WIDTH)); }
-  int video_height() const { return static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_HEIGHT)); }
-  // Video frame t (0-based) on a canvas of the calibrated size: a larger
-  // frame is cropped, a smaller one padded, at the right and bottom, so that
-  // pixel (0, 0) stays the centre of the top-left pixel. Empty when the video
-  // has no frame t.
-  cv::Mat Frame(int t) {
-    if (t >= end_) return cv::Mat();
-    if (t < next_) {
-      capture_.release();
-      capture_.open(path_);
-      next_ = 0;
-    }
-    while (next_ < t) {
-      if (!capture_.grab()) {
-        end_ = next_;
-        return cv::Mat();
-      }
-      ++next_;
-    }
-    cv::Mat raw;
-    if (!capture_.read(raw) || raw.empty()) {
-      end_ = next_;
-      return cv::Mat();
-    }
-    ++next_;
-    if (raw.channels() == 1) cv::cvtColor(raw, raw, cv::COLOR_GRAY2BGR);
-    if (raw.channels() == 4) cv::cvtColor(raw, raw, cv::COLOR_BGRA2BGR);
-    if (raw.depth() != CV_8U) raw.convertTo(raw, CV_8U);
-    cv::Mat canvas(height_, width_, CV_8UC3, cv::Scalar(40, 40, 40));
-    const cv::Rect roi(0, 0, std::min(width_, raw.cols), std::min(height_, raw.rows));
-    raw(roi).copyTo(canvas(roi));
-    return canvas;
-  }
-  // The number of frames the video turned out to have (-1 until its end was hit).
-  int frames_found() const { return end_ == std::numeric_limits<int>::max() ? -1 : end_; }
-
- private:
-  std::string path_;
-  int width_;
-  int height_;
-  cv::VideoCapture capture_;
-  int next_ = 0;                                // index of the frame read() returns next
-  int end_ = std::numeric_limits<int>::max();  // first index past the video's end
-};
-
-// The mosaic of the camera views: up to 3 views in one row, else (C + 1) / 2
-// per row; every cell as large as the largest view, views at its top-left,
-// black around them.
-int MosaicColumns(int views) { return views <= 3 ? views : (views + 1) / 2; }
-
-cv::Size MosaicSize(const std::vector<OverlayWindow>& windows) {
-  int w = 0, h = 0;
-  for (const OverlayWindow& v : windows)
-    w = std::max(w, v.out_width), h = std::max(h, v.out_height);
-  const int n = static_cast<int>(windows.size());
-  const int cols = MosaicColumns(n);
-  return cv::Size(cols * w, (n + cols - 1) / cols * h);
-}
-
-cv::Mat Mosaic(const std::vector<cv::Mat>& views) {
-  int w = 0, h = 0;
-  for (const cv::Mat& v : views) w = std::max(w, v.cols), h = std::max(h, v.rows);
-  const int n = static_cast<int>(views.size());
-  const int cols = MosaicColumns(n);
-  cv::Mat mosaic((n + cols - 1) / cols * h, cols * w, CV_8UC3, cv::Scalar(0, 0, 0));
-  for (int c = 0; c < n; ++c)
-    views[c].copyTo(mosaic(cv::Rect((c % cols) * w, (c / cols) * h, views[c].cols, views[c].rows)));
-  return mosaic;
-}
-
-// Fig. 3: reprojection overlays on every camera's frame.
-void WriteOverlays(const Context& ctx, const ReportOptions& options, const std::string& dir,
-                   ReportSummary* summary, std::ostream& log) {
-  const std::vector<std::string> trials = ctx.file->TrialIds();
-  if (trials.empty()) {
-    summary->notes.push_back("overlays: the file has no trials: none written");
-    return;
-  }
-  const std::string trial_id = options.overlay_trial.empty() ? trials.front() : options.overlay_trial;
-  if (std::find(trials.begin(), trials.end(), trial_id) == trials.end()) {
-    HB_THROW(ctx.path, ": --overlay-trial: ", UnknownNameMessage("trial", trial_id, trials));
-  }
-  const std::vector<std::string> dets = ctx.file->Detectors(trial_id);
-  std::string det = options.overlay_detector;
-  if (det.empty() && !ctx.detectors.empty()) det = ctx.detectors.front();
-  if (std::find(dets.begin(), dets.end(), det) == dets.end()) {
-    if (!options.overlay_detector.empty() || dets.empty()) {
-      HB_THROW(ctx.path, ": --overlay-detector: ", UnknownNameMessage("detector", det, dets));
-    }
-    det = dets.front();
-  }
-  const std::vector<std::string> methods = ctx.file->Methods(trial_id, det);
-  // The first compared method of a method table; else the experiment's last method.
-  std::string method = !options.overlay_method.empty()  ? options.overlay_method
-                       : ctx.table.factor == "method" ? ctx.table.others.front()
-                                                      : ctx.methods.back();
-  if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
-    if (!options.overlay_method.empty() || methods.empty()) {
-      HB_THROW(ctx.path, ": --overlay-method: no reconstruction of trial ", trial_id, ", detector ", det, ": ",
-               UnknownNameMessage("method", method, methods));
-    }
-    method = methods.front();
-  }
-  const Trial trial = ctx.file->ReadTrial(trial_id);
-  const Reconstruction rec = ctx.file->ReadReconstruction(trial_id, det, method);
-  const Observations2D obs = ctx.file->ReadObservations(trial_id, det);
-  const int T = rec.keypoints_in_world.num_frames();
-  const int C = static_cast<int>(trial.rig.size());
-  if (T == 0 || C == 0) {
-    summary->notes.push_back("overlays: the reconstruction has no frames or the rig no cameras: none written");
-    return;
-  }
-  std::vector<int> frames = options.overlay_frames;
-  if (frames.empty()) frames = {0, T / 2, T - 1};
-  for (int f : frames) {
-    if (f < 0 || f >= T) HB_THROW("--overlay-frames: frame ", f, " is outside the trial's 0..", T - 1);
-  }
-  std::sort(frames.begin(), frames.end());
-  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
-
-  // The frame images: renders of the ground-truth pose (synthetic), else blank.
-  const int s = options.overlay_scale_down;
-  std::unique_ptr<Renderer> renderer;
-  std::unique_ptr<mjModel, void (*)(mjModel*)> scaled(nullptr, mj_deleteModel);
-  std::vector<double> qpos;
-  size_t nq = 0;
-  std::string background = "blank frames";
-  // Recordings: the videos recorded with the trial (data.videos), one per
-  // camera; a camera whose video is gone or unreadable gets blank frames.
-  std::vector<std::unique_ptr<VideoFrames>> videos(C);
-  if (!trial.video_paths.empty()) {
-    std::vector<std::string> with, without;
-    for (int c = 0; c < C; ++c) {
-      const Camera& cam = trial.rig[c];
-      const std::string& path = trial.video_paths[c];
-      std::error_code ec;
-      if (path.empty()) {
-        summary->notes.push_back(StrCat("overlays: camera '", cam.name(),
-                                        "' has no video: drawn on blank frames"));
-      } else if (!fs::is_regular_file(path, ec)) {
-        summary->notes.push_back(StrCat("overlays: camera '", cam.name(), "': video ", path,
-                                        " no longer exists (moved or deleted since the run?): "
-                                        "this camera is drawn on blank frames"));
-      } else {
-        auto v = std::make_unique<VideoFrames>(path, cam.width(), cam.height());
-        if (!v->IsOpened()) {
-          summary->notes.push_back(StrCat("overlays: camera '", cam.name(), "': OpenCV cannot open video ",
-                                          path, ": this camera is drawn on blank frames"));
-        } else {
-          if (v->video_width() != cam.width() || v->video_height() != cam.height()) {
-            summary->notes.push_back(StrCat(
-                "overlays: camera '", cam.name(), "': video ", path, " is ", v->video_width(), "x",
-                v->video_height(), " px but the calibration says ", cam.width(), "x", cam.height(),
-                " px: its frames are cropped or padded (grey) at the right and bottom to the calibrated "
-                "size, pixel (0, 0) kept at the top-left"));
-          }
-          videos[c] = std::move(v);
-        }
-      }
-      (videos[c] ? with : without).push_back(cam.name());
-    }
-    if (without.empty()) {
-      background = "video frames (data.videos; frame t of each camera's video)";
-    } else if (!with.empty()) {
-      background = StrCat("video frames (data.videos) for ", Join(with, ", "), ", blank frames for ",
-                          Join(without, ", "));
-    } else {
-      background = "blank frames (none of the trial's videos could be read)";
-    }
-  } else if (!trial.ground_truth) {
-    summary->notes.push_back("overlays: trial " + trial_id +
-                             " is a recording and the results file records no video paths for it "
-                             "(data.videos was empty, or the file predates video paths): "
-                             "overlays are drawn on blank frames");
-  } else if (!options.render) {
-    summary->notes.push_back("overlays: rendering off (--no-render): drawn on blank frames");
-  } else {
-    try {
-      std::string why;
-      if (!EglAvailable(&why)) HB_THROW("no EGL display/context for rendering: ", why);
-      const ExperimentSpec spec = ParseExperiment(ctx.config.root, MakeBuiltinPlugins());
-      const LoadedModel loaded = LoadExperimentModel(spec);
-      const GroundTruth& gt = *trial.ground_truth;
-      const Eigen::VectorXd scales = Eigen::Map<const Eigen::VectorXd>(gt.scales.data(), gt.scales.size());
-      scaled.reset(loaded.model->ScaledMjModel(scales));
-      qpos = QposFromCoordinates(scaled.get(), gt.joint_names, gt.joint_angles, T);
-      nq = qpos.size() / T;
-      RenderOptions ro;
-      ro.scale_down = options.overlay_crop ? 1 : s;  // crops are drawn at full resolution
-      renderer = std::make_unique<Renderer>(scaled.get(), trial.rig, ro);
-      background = "renders of the ground-truth pose (synthetic/render.h)";
-    } catch (const Error& e) {
-      renderer.reset();
-      summary->notes.push_back(StrCat("overlays: cannot render trial ", trial_id, " (", Short(e.what()),
-                                      "): drawn on blank frames"));
-    }
-  }
-  const double lambda = ctx.config.confidence_threshold;
-  // Per camera, the video frames that were not there (first one and count).
-  std::vector<std::pair<int, int>> short_video(C, {-1, 0});
-  // Camera c's background at frame t: camera size (renders: the size they are
-  // made at), empty for a blank frame.
-  auto background_frame = [&](int t, int c) {
-    cv::Mat frame;
-    if (videos[c]) {
-      frame = videos[c]->Frame(t);
-      if (frame.empty() && (short_video[c].second++ == 0 || t < short_video[c].first))
-        short_video[c].first = t;
-    } else if (renderer) {
-      frame = renderer->Render(
-          std::vector<double>(qpos.begin() + t * nq, qpos.begin() + (t + 1) * nq), c);
-    }
-    return frame;
-  };
-  // Per camera, where the hand crop found no keypoint ("frame 0", "the video").
-  std::vector<std::vector<std::string>> whole(C);
-  auto windows_for = [&](const std::vector<int>& ts, const std::string& what) {
-    std::vector<OverlayWindow> windows;
-    for (int c = 0; c < C; ++c) {
-      const Camera& cam = trial.rig[c];
-      std::vector<Eigen::Vector2d> points;
-      for (int t = 0; options.overlay_crop && t < static_cast<int>(ts.size()); ++t) {
-        const std::vector<Eigen::Vector2d> p =
-            HandPoints(cam, trial.keypoints, rec, obs, ts[t], c, lambda);
-        points.insert(points.end(), p.begin(), p.end());
-      }
-      windows.push_back(HandWindow(points, cam.width(), cam.height(), s));
-      if (options.overlay_crop && !windows.back().cropped) whole[c].push_back(what);
-    }
-    return windows;
-  };
-  auto frame_mosaic = [&](int t, const std::vector<OverlayWindow>& windows) {
-    std::vector<cv::Mat> views;
-    for (int c = 0; c < C; ++c) {
-      const double time = t < static_cast<int>(obs.timestamps_s().size()) ? obs.timestamps_s()[t] : t;
-      std::vector<std::string> caption = {trial.rig[c].name(), StrCat("frame ", t),
-                                          StrCat("t=", FormatFixed(time, 2), " s"), method};
-      if (options.overlay_crop && !windows[c].cropped)
-        caption.push_back("no hand keypoint: whole frame");
-      views.push_back(OverlayView(background_frame(t, c), windows[c], trial.rig[c], trial.keypoints,
-                                  rec, obs, t, c, lambda, caption));
-    }
-    return Mosaic(views);
-  };
-  const std::string sub = "overlays/" + SafeName(trial_id) + "__" + SafeName(det) + "__" + SafeName(method);
-  MakeDir(dir + "/" + sub);
-  for (int t : frames) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/frame_%06d.png", t);
-    const std::string path = dir + "/" + sub + name;
-    if (!cv::imwrite(path, frame_mosaic(t, windows_for({t}, StrCat("frame ", t))))) {
-      HB_THROW(path, ": cannot write PNG");
-    }
-    summary->files.push_back(sub + name);
-  }
-  if (options.overlay_video) {
-    const std::string path = dir + "/" + sub + "/overlay.avi";
-    const double fps = obs.timestamps_s().size() >= 2
-                           ? 1.0 / (obs.timestamps_s()[1] - obs.timestamps_s()[0]) / options.video_every_nth_frame
-                           : 30.0 / options.video_every_nth_frame;
-    std::vector<int> video_frames;
-    for (int t = 0; t < T; t += options.video_every_nth_frame) video_frames.push_back(t);
-    // One window per camera for the whole video, so that its frames keep one size.
-    const std::vector<OverlayWindow> windows = windows_for(video_frames, "the video");
-    cv::VideoWriter writer(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), std::max(1.0, fps),
-                           MosaicSize(windows));
-    if (!writer.isOpened()) HB_THROW(path, ": OpenCV cannot open an MJPG video writer");
-    for (int t : video_frames) writer.write(frame_mosaic(t, windows));
-    writer.release();
-    summary->files.push_back(sub + "/overlay.avi");
-    log << "report: overlay video of " << video_frames.size() << " frames x " << C << " cameras\n";
-  }
-  for (int c = 0; c < C; ++c) {
-    if (!whole[c].empty()) {
-      summary->notes.push_back(
-          StrCat("overlays: camera '", trial.rig[c].name(),
-                 "': no hand keypoint (projected or detected) inside the image in ",
-                 Join(whole[c], ", "), ": drawn as the whole frame at 1/", s));
-    }
-    if (short_video[c].second == 0) continue;
-    summary->notes.push_back(StrCat("overlays: camera '", trial.rig[c].name(), "': video ",
-                                    trial.video_paths[c], " ends after ", videos[c]->frames_found(),
-                                    " frames; ", short_video[c].second, " overlay frame(s) from frame ",
-                                    short_video[c].first, " on are drawn on blank frames"));
-  }
-  const std::string views =
-      options.overlay_crop
-          ? StrCat("each view cropped to the hand keypoints at full resolution (at most ",
-                   kOverlayMaxViewPx, " px; docs/reports.md)")
-          : StrCat("whole frames at 1/", s, " (--no-overlay-crop)");
-  summary->notes.push_back(
-      StrCat("overlays: trial ", trial_id, ", detector ", det, ", method ", method, ", on ",
-             background, ", ", views,
-             "; blue dots = the reconstruction's keypoints, "
-             "white lines = skeleton edges, green crosses = detections with confidence > ",
-             FormatDouble(ctx.config.confidence_threshold)));
 }
 
 std::string Describe(const std::string& file) {
@@ -989,93 +612,6 @@ Figure GcCurveFigure(const std::vector<GcCurveSummary>& curves, const std::strin
   Figure fig;
   fig.panels.push_back(panel);
   return fig;
-}
-
-OverlayWindow WholeFrameWindow(int image_width, int image_height, int scale_down) {
-  OverlayWindow w;
-  w.width = image_width;
-  w.height = image_height;
-  w.out_width = std::max(1, image_width / std::max(1, scale_down));
-  w.out_height = std::max(1, image_height / std::max(1, scale_down));
-  return w;
-}
-
-OverlayWindow HandWindow(const std::vector<Eigen::Vector2d>& points, int image_width,
-                         int image_height, int scale_down) {
-  // Pixel centres are integers: the image covers [-0.5, size - 0.5).
-  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-  for (const Eigen::Vector2d& p : points) {
-    if (!p.allFinite() || p.x() < -0.5 || p.y() < -0.5 || p.x() >= image_width - 0.5 ||
-        p.y() >= image_height - 0.5)
-      continue;
-    x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x());
-    y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
-  }
-  if (!(x0 <= x1)) return WholeFrameWindow(image_width, image_height, scale_down);
-  const double side = std::max(x1 - x0, y1 - y0);
-  const int crop =
-      std::max(kOverlayMinCropPx, static_cast<int>(std::ceil((1 + 2 * kOverlayCropMargin) * side)));
-  OverlayWindow w;
-  w.cropped = true;
-  w.width = std::min(crop, image_width);
-  w.height = std::min(crop, image_height);
-  // Centred on the box (the centre of columns x .. x + width - 1 is
-  // x + (width - 1) / 2), then shifted inside the image.
-  w.x = std::clamp(static_cast<int>(std::lround((x0 + x1 - (w.width - 1)) / 2)), 0,
-                   image_width - w.width);
-  w.y = std::clamp(static_cast<int>(std::lround((y0 + y1 - (w.height - 1)) / 2)), 0,
-                   image_height - w.height);
-  const double f =
-      std::min(1.0, static_cast<double>(kOverlayMaxViewPx) / std::max(w.width, w.height));
-  w.out_width = std::max(1, static_cast<int>(std::lround(w.width * f)));
-  w.out_height = std::max(1, static_cast<int>(std::lround(w.height * f)));
-  return w;
-}
-
-std::vector<Eigen::Vector2d> HandPoints(const Camera& camera, const KeypointSet& keypoints,
-                                        const Reconstruction& rec, const Observations2D& obs, int t,
-                                        int c, double lambda) {
-  std::vector<Eigen::Vector2d> points;
-  const Points3D& world = rec.keypoints_in_world;
-  for (int j : keypoints.hand_indices()) {
-    if (t < world.num_frames() && j < world.num_points()) {
-      const Eigen::Vector3d p = world.at(t, j);
-      if (p.allFinite() && camera.InFront(p)) points.push_back(camera.Project(p));
-    }
-    if (c < obs.num_cameras() && t < obs.num_frames() && j < obs.num_keypoints()) {
-      const Detection2D& d = obs.at(t, c, j);
-      if (!d.IsMissing() && d.confidence > lambda) points.emplace_back(d.u, d.v);
-    }
-  }
-  return points;
-}
-
-cv::Mat OverlayView(const cv::Mat& frame, const OverlayWindow& window, const Camera& camera,
-                    const KeypointSet& keypoints, const Reconstruction& rec,
-                    const Observations2D& obs, int t, int c, double lambda,
-                    const std::vector<std::string>& caption) {
-  const cv::Size out(window.out_width, window.out_height);
-  cv::Mat view;
-  if (frame.empty()) {
-    view = cv::Mat(out, CV_8UC3, cv::Scalar(40, 40, 40));
-  } else if (!window.cropped && frame.size() == out) {
-    view = frame.clone();
-  } else if (frame.cols == camera.width() && frame.rows == camera.height()) {
-    const cv::Mat part = frame(cv::Rect(window.x, window.y, window.width, window.height));
-    if (part.size() == out) {
-      view = part.clone();
-    } else {
-      cv::resize(part, view, out, 0, 0, cv::INTER_AREA);
-    }
-  } else {
-    HB_THROW("OverlayView: camera '", camera.name(), "': the frame is ", frame.cols, "x",
-             frame.rows, " px; expected the camera's ", camera.width(), "x", camera.height(), " px",
-             window.cropped ? std::string()
-                            : StrCat(" or the view's ", out.width, "x", out.height, " px"));
-  }
-  DrawMarks(window, camera, keypoints, rec, obs, t, c, lambda, &view);
-  DrawCaption(caption, &view);
-  return view;
 }
 
 void ReportOptions::Check() const {
