@@ -2,8 +2,9 @@
 
 // Internals of the rig readers and writers (core/rig_io.h is the public API;
 // docs/rig_formats.md describes the formats). core/rig_toml.cc is the only
-// file that includes toml++ (it is slow to compile); core/rig_io.cc holds the
-// other formats (whole-file reading and writing: core/text_file.h).
+// file that includes toml++ (it is slow to compile); core/rig_io.cc and
+// core/rig_opencv.cc hold the other formats (whole-file reading and writing:
+// core/text_file.h).
 
 #include <string>
 #include <string_view>
