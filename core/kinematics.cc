@@ -297,16 +297,28 @@ void KinematicModel::Build(const MarkerMap& map) {
   markers_.clear();
   const std::vector<std::string> site_names = Names(m, mjOBJ_SITE, m->nsite);
   for (const MarkerMapEntry& entry : map.markers()) {
-    const int s = mj_name2id(m, mjOBJ_SITE, entry.site.c_str());
-    if (s < 0)
-      HB_THROW(Where(entry.mark, map.source()), ": keypoint '", entry.keypoint,
-               "' names a site that model '", source_, "' lacks: ",
-               UnknownNameMessage("site", entry.site, site_names));
     KinematicMarker marker;
     marker.keypoint = entry.keypoint;
-    marker.site = entry.site;
-    marker.body = m->site_bodyid[s];
-    marker.pos = Eigen::Vector3d(m->site_pos + 3 * s);
+    if (!entry.body.empty()) {
+      // A body origin (marker map "body:<name>"): position zero in that body.
+      const int b = mj_name2id(m, mjOBJ_BODY, entry.body.c_str());
+      if (b < 0)
+        HB_THROW(Where(entry.mark, map.source()), ": keypoint '", entry.keypoint,
+                 "' names a body that model '", source_, "' lacks: ",
+                 UnknownNameMessage("body", entry.body, Names(m, mjOBJ_BODY, m->nbody)));
+      marker.body_origin = true;
+      marker.site = "body:" + entry.body;
+      marker.body = b;
+    } else {
+      const int s = mj_name2id(m, mjOBJ_SITE, entry.site.c_str());
+      if (s < 0)
+        HB_THROW(Where(entry.mark, map.source()), ": keypoint '", entry.keypoint,
+                 "' names a site that model '", source_, "' lacks: ",
+                 UnknownNameMessage("site", entry.site, site_names));
+      marker.site = entry.site;
+      marker.body = m->site_bodyid[s];
+      marker.pos = Eigen::Vector3d(m->site_pos + 3 * s);
+    }
     // Site orientation does not matter for positions; offsets are in the body frame.
     std::set<int> deps;
     for (int b = marker.body; b > 0; b = bodies_[b].parent) {

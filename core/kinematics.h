@@ -130,11 +130,12 @@ struct KinematicBody {
   std::vector<int> scale_groups;                     // groups listing this body
 };
 
-// A marker: a keypoint of the map at an MJCF site.
+// A marker: a keypoint of the map at an MJCF site or a body origin.
 struct KinematicMarker {
   std::string keypoint;
-  std::string site;
-  int body = 0;                                      // body of the site
+  std::string site;                                  // site name, or "body:<name>" for a body origin
+  bool body_origin = false;                          // the map's "body:<name>": pos is zero
+  int body = 0;                                      // body of the site (or the body itself)
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();     // site_pos in the body frame, m
   // Sorted coordinate indices that move this marker (its ancestors' joints and
   // the independent coordinates of their couplings): the only non-zero columns

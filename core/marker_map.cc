@@ -17,6 +17,20 @@ const std::string& ScalarOrThrow(const ConfigNode& node, const std::string& what
   return node.scalar();
 }
 
+// "site:<name>" / "body:<name>" / "<name>" (a site) into the entry.
+void SetTarget(const std::string& text, const std::string& where, MarkerMapEntry* entry) {
+  static const std::string kSite = "site:", kBody = "body:";
+  if (text.compare(0, kBody.size(), kBody) == 0) {
+    entry->body = text.substr(kBody.size());
+    if (entry->body.empty())
+      HB_THROW(where, ": keypoint '", entry->keypoint, "': 'body:' names no body");
+  } else {
+    entry->site = text.compare(0, kSite.size(), kSite) == 0 ? text.substr(kSite.size()) : text;
+    if (entry->site.empty())
+      HB_THROW(where, ": keypoint '", entry->keypoint, "': 'site:' names no site");
+  }
+}
+
 }  // namespace
 
 MarkerMap MarkerMap::FromConfig(const ConfigNode& node) {
@@ -42,7 +56,8 @@ MarkerMap MarkerMap::FromConfig(const ConfigNode& node) {
   for (const ConfigEntry& e : markers->entries()) {
     MarkerMapEntry entry;
     entry.keypoint = e.key;
-    entry.site = ScalarOrThrow(e.value, "the site of keypoint '" + e.key + "'");
+    SetTarget(ScalarOrThrow(e.value, "the site of keypoint '" + e.key + "'"),
+              e.key_mark.ToString(), &entry);
     entry.mark = e.key_mark;
     map.markers_.push_back(entry);
   }
@@ -75,8 +90,12 @@ MarkerMap MarkerMap::FromLists(const std::vector<std::string>& keypoints,
   HB_CHECK(keypoints.size() == sites.size(), "one site per keypoint");
   MarkerMap map;
   map.keypoint_set_ = keypoint_set;
-  for (size_t i = 0; i < keypoints.size(); ++i)
-    map.markers_.push_back({keypoints[i], sites[i], SourceMark{}});
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    MarkerMapEntry entry;
+    entry.keypoint = keypoints[i];
+    SetTarget(sites[i], "marker map <code>", &entry);
+    map.markers_.push_back(entry);
+  }
   map.scale_groups_ = scale_groups;
   for (ScaleGroupSpec& g : map.scale_groups_) g.body_marks.resize(g.bodies.size());
   map.Validate();

@@ -7,9 +7,10 @@
 //   keypoint_set: arm_hand_28        # optional: a built-in KeypointSet; the map must
 //                                    # then cover exactly its keypoints, in any order,
 //                                    # and markers take the set's order
-//   markers:                         # keypoint name -> site name
-//     sternum: sternum
-//     ...
+//   markers:                         # keypoint name -> site name, or body:<name>
+//     sternum: sternum               # a site (also written site:sternum)
+//     index_mcp: body:proxph2        # the origin of a body (a model whose joint
+//     ...                            # centres are body origins, not sites)
 //   scale_groups:                    # optional: group name -> list of body names
 //     humerus: [humerus]
 //     ...
@@ -21,10 +22,11 @@
 
 namespace hb {
 
-// One keypoint -> site line of the map, with where it was written.
+// One keypoint -> site (or body origin) line of the map, with where it was written.
 struct MarkerMapEntry {
   std::string keypoint;  // keypoint name (unique in the map)
-  std::string site;      // MJCF site name
+  std::string site;      // MJCF site name ("" when the keypoint is a body origin)
+  std::string body;      // MJCF body name whose origin is the keypoint ("" for a site)
   SourceMark mark;       // file:line of the entry, for errors about the site
 };
 
@@ -44,11 +46,12 @@ class MarkerMap {
   // Parses and validates a map node (see the file comment). Throws hb::Error
   // with file:line for: a node that is not a map, an unknown top-level key
   // (listing the known ones), a non-scalar keypoint or site name, a keypoint
-  // listed twice, an unknown keypoint_set, keypoints missing from or not in
+  // listed twice, an empty name after "site:" or "body:", an unknown keypoint_set, keypoints missing from or not in
   // the keypoint set, a group without bodies or a body listed twice in a group.
   static MarkerMap FromConfig(const ConfigNode& node);
 
-  // A map written in code: keypoint i -> site sites[i]. Throws on duplicates.
+  // A map written in code: keypoint i -> site sites[i] (or "body:<name>",
+  // "site:<name>" as in a file). Throws on duplicates.
   static MarkerMap FromLists(const std::vector<std::string>& keypoints,
                              const std::vector<std::string>& sites,
                              const std::vector<ScaleGroupSpec>& scale_groups = {},

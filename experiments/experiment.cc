@@ -59,6 +59,13 @@ const OptionFields<DataOptions>& DataOptions::Fields() {
            .Add("anatomy_joints", &DataOptions::anatomy_joints, "",
                 "anatomy_variation: which hinges vary: hand (those that move hand keypoints "
                 "only) or all", Rule::OneOf({"hand", "all"}))
+           .Add("generator", &DataOptions::generator, "",
+                "synthetic: an MJCF that generates the motion instead of the fitted model, "
+                "relative to the experiment file (\"\" = the fitted model; docs/synthetic.md "
+                "\"A different model as generator\")")
+           .Add("generator_map", &DataOptions::generator_map, "",
+                "generator: its map, a YAML file: keypoints -> sites or body origins, the fitted "
+                "model's coordinates -> its joints, its base on the thorax (synthetic/generator.h)")
            .Add("rig", &DataOptions::rig, "", "rig preset (flir8, ring) or a rig file",
                 Rule::NonEmpty())
            .Add("num_cameras", &DataOptions::num_cameras, "", "cameras of the ring preset",
@@ -145,6 +152,10 @@ void DataOptions::Check() const {
                  " is set but anatomy_variation is false. Violated constraint: ", key,
                  " applies to anatomy_variation: true only");
   }
+  if (generator.empty() != generator_map.empty())
+    HB_THROW("DataOptions::", generator.empty() ? "generator_map" : "generator",
+             " is set but ", generator.empty() ? "generator" : "generator_map",
+             " is not. Violated constraint: a generator needs its map (both or neither)");
   // Keys of the other source would be silently ignored: refuse.
   if (source == "recordings") {
     const std::pair<const char*, bool> synthetic_only[] = {
@@ -154,6 +165,7 @@ void DataOptions::Check() const {
         {"duration_s", duration_s != d.duration_s},
         {"tremor_amplitude_deg", tremor_amplitude_deg != d.tremor_amplitude_deg},
         {"anatomy_variation", anatomy_variation != d.anatomy_variation},
+        {"generator", !generator.empty()},
         {"rig", rig != d.rig},
         {"lens_model", !lens_model.empty()}};
     for (const auto& [key, set] : synthetic_only)
@@ -495,7 +507,7 @@ ConfigNode DataConfig(const DataOptions& d) {
   static const std::vector<std::string> synthetic_keys = {
       "subjects",     "trials_per_subject", "tasks",       "duration_s", "tremor_amplitude_deg",
       "anatomy_variation", "axis_tilt_sd_deg", "joint_centre_sd_m", "coupling_ratio_sd",
-      "anatomy_joints", "rig",
+      "anatomy_joints", "generator", "generator_map", "rig",
       "num_cameras",  "ring_radius_m",      "ring_height_m", "image_width", "image_height",
       "focal_px",     "lens_model"};
   for (const std::string& key : d.source == "recordings" ? synthetic_keys : recordings_keys)
@@ -503,6 +515,11 @@ ConfigNode DataConfig(const DataOptions& d) {
   // The anatomy spreads apply only with anatomy_variation (Check refuses them
   // otherwise): leave them out so that the ideal world's task ids do not
   // depend on them.
+  // Without a generator the keys are left out: earlier task ids stay.
+  if (d.generator.empty()) {
+    node.Erase("generator");
+    node.Erase("generator_map");
+  }
   if (d.source != "recordings" && !d.anatomy_variation)
     for (const char* key :
          {"axis_tilt_sd_deg", "joint_centre_sd_m", "coupling_ratio_sd", "anatomy_joints"})
@@ -565,6 +582,19 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
     } catch (const Error& e) {
       const ConfigNode* m = point.root.Find("model");
       HB_THROW(m ? m->Where() : point.file, ": ", e.what());
+    }
+    // A generator's files (absent ones hash as missing: the config parses
+    // without ../shared, and its tasks fail when they run).
+    std::string generator_hash;
+    if (!d.generator.empty()) {
+      for (const std::string* f : {&d.generator, &d.generator_map}) {
+        std::string h = "missing";
+        try {
+          h = FileHash(*f, point.file);
+        } catch (const Error&) {
+        }
+        generator_hash += (generator_hash.empty() ? "" : " ") + h;
+      }
     }
     // Trials: subject x task x k for synthetic data; one per directory for
     // recordings (subject = trial id, task "recording").
@@ -645,6 +675,7 @@ ExpandedExperiment ExpandTasks(const ExperimentSpec& spec, const Plugins& plugin
           if (!point.marker_map.empty())
             cfg.Set("marker_map_hash", ConfigNode::Scalar(map_hash));
           cfg.Set("marker_map", ConfigNode::Scalar(point.marker_map));
+          if (!d.generator.empty()) cfg.Set("generator_hash", ConfigNode::Scalar(generator_hash));
           cfg.Set("trial", ConfigNode::Scalar(t.trial_id));
           t.trial_data_config = WithoutFinalNewline(cfg.ToYaml());
           ConfigNode dn = det.effective;

@@ -34,6 +34,10 @@ struct DataOptions {
   double joint_centre_sd_m = 0.0015; // anatomy_variation: sd of each hinge anchor displacement component, m
   double coupling_ratio_sd = 0;      // anatomy_variation: sd of the log factor on coupling slopes
   std::string anatomy_joints = "hand";  // anatomy_variation: hinges that vary: hand or all
+  // synthetic: another MJCF as the generator (synthetic/generator.h; docs/synthetic.md
+  // "A different model as generator"), relative to the experiment file; "" = the fitted model.
+  std::string generator;
+  std::string generator_map;         // generator: its map (keypoints, coordinates, base), YAML
   std::string rig = "flir8";         // synthetic: rig preset (flir8, ring) or a rig file
   int num_cameras = 8;               // synthetic ring preset: number of cameras
   double ring_radius_m = 2.0;        // ring preset: horizontal distance from the hand target, m

@@ -67,6 +67,7 @@ struct SourceCache {
   std::mutex mutex;
   std::map<std::string, std::shared_ptr<LoadedModel>> models;
   std::map<std::string, std::shared_ptr<Rig>> rigs;
+  std::map<std::string, std::shared_ptr<Generator>> generators;
 };
 
 std::string PointKey(const ExperimentSpec& point) {
@@ -86,6 +87,33 @@ std::shared_ptr<Rig> CachedRig(SourceCache* cache, const ExperimentSpec& point) 
   auto& r = cache->rigs[PointKey(point)];
   if (!r) r = std::make_shared<Rig>(ExperimentRig(point));
   return r;
+}
+
+// The generator of a sweep point (data.generator), loaded once; errors name
+// the experiment file and the key.
+std::shared_ptr<Generator> CachedGenerator(SourceCache* cache, const ExperimentSpec& point,
+                                           const KinematicModel& fit) {
+  std::lock_guard<std::mutex> lock(cache->mutex);
+  const DataOptions& d = point.data;
+  auto& g = cache->generators[point.file + "|" + point.model + "|" + point.marker_map + "|" +
+                              d.generator + "|" + d.generator_map];
+  if (!g) {
+    const std::string prefix = point.file.empty() ? "" : point.file + ": ";
+    std::string mjcf, map_path;
+    try {
+      mjcf = ResolveExperimentPath(d.generator, point.file);
+    } catch (const Error& e) {
+      HB_THROW(prefix, "data.generator: ", e.what());
+    }
+    try {
+      map_path = ResolveExperimentPath(d.generator_map, point.file);
+    } catch (const Error& e) {
+      HB_THROW(prefix, "data.generator_map: ", e.what());
+    }
+    g = std::make_shared<Generator>(
+        Generator::Load(mjcf, GeneratorMap::FromConfig(LoadYamlFile(map_path)), fit));
+  }
+  return g;
 }
 
 }  // namespace
@@ -117,6 +145,11 @@ TrialSource MakeTrialSource() {
     o.anatomy.joint_centre_sd_m = point.data.joint_centre_sd_m;
     o.anatomy.coupling_ratio_sd = point.data.coupling_ratio_sd;
     o.anatomy.joints = point.data.anatomy_joints;
+    std::shared_ptr<Generator> generator;
+    if (!point.data.generator.empty()) {
+      generator = CachedGenerator(cache.get(), point, *loaded->model);
+      o.generator = generator.get();
+    }
     SyntheticTrial generated = GenerateSyntheticTrial(*loaded->model, loaded->map, *rig, o);
     for (const std::string& w : generated.warnings)
       std::cerr << "handbench: warning: " << w << "\n";

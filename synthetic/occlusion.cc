@@ -88,18 +88,64 @@ OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<int>&
                                    const OcclusionOptions& options)
     : OcclusionChecker(model, site_ids, {}, {}, {}, options) {}
 
+namespace {
+std::vector<OcclusionPoint> SitePoints(const std::vector<int>& site_ids) {
+  std::vector<OcclusionPoint> points;
+  for (int id : site_ids) points.push_back({id, -1});
+  return points;
+}
+}  // namespace
+
+std::vector<OcclusionPoint> OcclusionPoints(const mjModel* model,
+                                            const std::vector<MarkerMapEntry>& markers) {
+  std::vector<OcclusionPoint> points;
+  for (const MarkerMapEntry& e : markers) {
+    if (e.body.empty()) {
+      points.push_back({SiteIds(model, {e.site})[0], -1});
+      continue;
+    }
+    const int b = mj_name2id(model, mjOBJ_BODY, e.body.c_str());
+    if (b < 0) {
+      std::vector<std::string> known;
+      for (int i = 1; i < model->nbody; ++i)
+        if (const char* n = mj_id2name(model, mjOBJ_BODY, i)) known.push_back(n);
+      HB_THROW("keypoint '", e.keypoint, "': ", UnknownNameMessage("body", e.body, known));
+    }
+    points.push_back({-1, b});
+  }
+  return points;
+}
+
 OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<int>& site_ids,
                                    const std::vector<ScaleGroupSpec>& scale_groups,
                                    const std::vector<double>& scales,
                                    const std::vector<double>& marker_offsets_m,
                                    const OcclusionOptions& options)
-    : site_ids_(site_ids), options_(options) {
+    : OcclusionChecker(model, SitePoints(site_ids), scale_groups, scales, marker_offsets_m,
+                       options) {}
+
+OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<OcclusionPoint>& points,
+                                   const std::vector<ScaleGroupSpec>& scale_groups,
+                                   const std::vector<double>& scales,
+                                   const std::vector<double>& marker_offsets_m,
+                                   const OcclusionOptions& options)
+    : options_(options) {
   options.Check();
   HB_CHECK(model != nullptr);
-  for (int id : site_ids)
-    if (id < 0 || id >= model->nsite)
-      HB_THROW("OcclusionChecker: site id ", id, " is not a site of the model (", model->nsite,
-               " sites)");
+  for (const OcclusionPoint& p : points) {
+    if (p.site >= 0) {
+      if (p.site >= model->nsite)
+        HB_THROW("OcclusionChecker: site id ", p.site, " is not a site of the model (",
+                 model->nsite, " sites)");
+    } else if (p.body < 0 || p.body >= model->nbody) {
+      HB_THROW("OcclusionChecker: keypoint ", site_ids_.size(), " is neither a site (id ", p.site,
+               ") nor a body of the model (id ", p.body, ", ", model->nbody, " bodies)");
+    }
+    site_ids_.push_back(p.site);
+    origin_bodies_.push_back(p.site >= 0 ? -1 : p.body);
+    origin_offsets_.push_back(Eigen::Vector3d::Zero());
+  }
+  const std::vector<int>& site_ids = site_ids_;
   if (scale_groups.size() != scales.size())
     HB_THROW("OcclusionChecker: ", scale_groups.size(), " scale groups but ", scales.size(),
              " scales");
@@ -146,7 +192,9 @@ OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<int>&
   }
   for (int g = 0; g < m->ngeom; ++g) {
     const double s = body_scale[m->geom_bodyid[g]];
-    if (m->geom_type[g] == mjGEOM_MESH || m->geom_type[g] == mjGEOM_HFIELD) {
+    const bool occludes = std::find(options.geom_groups.begin(), options.geom_groups.end(),
+                                    m->geom_group[g]) != options.geom_groups.end();
+    if (occludes && (m->geom_type[g] == mjGEOM_MESH || m->geom_type[g] == mjGEOM_HFIELD)) {
       const char* n = mj_id2name(m, mjOBJ_GEOM, g);
       HB_THROW("OcclusionChecker: geom '", n ? n : std::to_string(g),
                "' is a mesh or height field; occlusion rays support primitive geoms only");
@@ -158,7 +206,12 @@ OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<int>&
     m->geom_rbound[g] *= s;
   }
   for (size_t j = 0; j < site_ids.size() && !marker_offsets_m.empty(); ++j)
-    for (int k = 0; k < 3; ++k) m->site_pos[3 * site_ids[j] + k] += marker_offsets_m[3 * j + k];
+    for (int k = 0; k < 3; ++k) {
+      if (site_ids[j] >= 0)
+        m->site_pos[3 * site_ids[j] + k] += marker_offsets_m[3 * j + k];
+      else
+        origin_offsets_[j][k] = marker_offsets_m[3 * j + k];
+    }
 
   // The compiler flags sites and geoms that sit at their body's frame (or its
   // inertial frame) so that mj_kinematics copies that frame and ignores
@@ -189,7 +242,15 @@ void OcclusionChecker::ComputeFrame(const double* qpos,
   const int J = num_sites();
   if (sites) sites->resize(J);
   for (int j = 0; j < J; ++j) {
-    const Eigen::Vector3d p(d->site_xpos + 3 * site_ids_[j]);
+    Eigen::Vector3d p;
+    if (site_ids_[j] >= 0) {
+      p = Eigen::Vector3d(d->site_xpos + 3 * site_ids_[j]);
+    } else {
+      // As mj_kinematics places a site: body position + body rotation * offset.
+      const int b = origin_bodies_[j];
+      mju_rotVecMat(p.data(), origin_offsets_[j].data(), d->xmat + 9 * b);
+      p += Eigen::Vector3d(d->xpos + 3 * b);
+    }
     if (sites) (*sites)[j] = p;
     for (size_t c = 0; c < centers.size(); ++c) {
       const Eigen::Vector3d& o = centers[c];

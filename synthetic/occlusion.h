@@ -22,6 +22,11 @@
 // a joint-centre site lies inside the geoms of both the parent and the child
 // segment).
 //
+// Geoms: only those in OcclusionOptions::geom_groups occlude; a mesh or
+// height field in those groups is an error (a model whose skin is primitive
+// geoms in one group and whose bones are meshes in another, as MyoSuite's
+// MyoArm, is checked with that group alone).
+//
 // Scaling: a subject's segment scales and marker offsets are applied to a copy
 // of the mjModel, as core/kinematics.h does (a body's scale is the product of
 // the scales of the groups listing it and multiplies its children's body_pos,
@@ -74,6 +79,17 @@ struct OcclusionOptions {
   static const OptionFields<OcclusionOptions>& Fields();
 };
 
+// A keypoint the rays aim at: a site (site >= 0), or the origin of body
+// `body` (site < 0: a marker map's "body:<name>").
+struct OcclusionPoint {
+  int site = -1;
+  int body = -1;
+};
+// The points of a marker map's entries in `model` (sites or body origins);
+// throws hb::Error naming an unknown site or body and listing the known ones.
+std::vector<OcclusionPoint> OcclusionPoints(const mjModel_* model,
+                                            const std::vector<MarkerMapEntry>& markers);
+
 // A model prepared for occlusion rays (a private, possibly scaled, copy of
 // an mjModel) and the sites it checks. Not thread-safe (it owns one mjData);
 // use one per thread.
@@ -91,6 +107,13 @@ class OcclusionChecker {
   // an unknown body (naming the group and listing the bodies), a scale that
   // is not positive and finite.
   OcclusionChecker(const mjModel_* model, const std::vector<int>& site_ids,
+                   const std::vector<ScaleGroupSpec>& scale_groups,
+                   const std::vector<double>& scales,
+                   const std::vector<double>& marker_offsets_m,
+                   const OcclusionOptions& options = OcclusionOptions());
+  // The same for keypoints that are sites or body origins (an offset of a
+  // body origin is added in its body frame, as for a site).
+  OcclusionChecker(const mjModel_* model, const std::vector<OcclusionPoint>& points,
                    const std::vector<ScaleGroupSpec>& scale_groups,
                    const std::vector<double>& scales,
                    const std::vector<double>& marker_offsets_m,
@@ -119,7 +142,9 @@ class OcclusionChecker {
 
   MjModelPtr model_;
   MjDataPtr data_;
-  std::vector<int> site_ids_;
+  std::vector<int> site_ids_;                 // [J] site, or -1 for a body origin
+  std::vector<int> origin_bodies_;            // [J] body of a body-origin keypoint (-1: a site)
+  std::vector<Eigen::Vector3d> origin_offsets_;  // [J] its offset in the body frame
   std::vector<int> geoms_;  // geoms that occlude (in the selected groups)
   OcclusionOptions options_;
 };

@@ -9,6 +9,91 @@
 
 namespace hb {
 
+namespace {
+
+// The warnings for cameras that never see the hand.
+void WarnCamerasNotSeeing(const Rig& rig, SyntheticTrial* out) {
+  const GroundTruth& gt = *out->trial.ground_truth;
+  for (int c : CamerasNotSeeing(rig, gt.keypoints_in_world, out->trial.keypoints.hand_indices()))
+    out->warnings.push_back(StrCat("camera '", rig[c].name(), "' never sees the hand in trial '",
+                                   out->trial.id, "'"));
+}
+
+// The trial's kinematics with another model as the generator
+// (synthetic/generator.h): the motion, subject and keypoint set are the fit
+// model's, the bodies that move are the generator's.
+SyntheticTrial GenerateWithOtherModel(const KinematicModel& model, const MarkerMap& map,
+                                      const Rig& rig, const SyntheticTrialOptions& options,
+                                      const Motion& motion, SyntheticTrial out) {
+  (void)map;
+  const int T = motion.num_frames();
+  const int J = model.num_markers();
+  const Generator* generator = options.generator;
+  std::optional<Generator> varied;
+  if (options.anatomy.enabled) {
+    const KinematicModel& a = generator->model();
+    out.anatomy = SampleAnatomy(a.mj_model(), options.anatomy, options.seed, options.subject_index,
+                                HandJointNames(a, out.trial.keypoints.hand_indices()));
+    mjModel* m = ApplyAnatomy(a.mj_model(), out.anatomy);
+    std::shared_ptr<const KinematicModel> km;
+    try {
+      km = std::make_shared<const KinematicModel>(
+          KinematicModel::FromMjModel(m, generator->map().markers, a.source()));
+    } catch (...) {
+      mj_deleteModel(m);
+      throw;
+    }
+    mj_deleteModel(m);
+    varied.emplace(generator->WithModel(km));
+    generator = &*varied;
+  }
+  MarkerPoints offsets(J, 3);
+  for (int j = 0; j < J; ++j)
+    for (int k = 0; k < 3; ++k) offsets(j, k) = out.subject.marker_offsets_m[3 * j + k];
+  Generator::Frames frames = generator->Generate(motion.values, T, out.subject.scales, offsets);
+  for (std::string& w : frames.warnings) out.warnings.push_back(StrCat("trial '", out.trial.id, "': ", w));
+
+  GroundTruth gt;
+  gt.keypoints_in_world = Points3D(T, J);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < J; ++j)
+      gt.keypoints_in_world.at(t, j) = frames.markers.row(t * J + j).transpose();
+  gt.joint_names = model.CoordinateNames();
+  for (const Coordinate& c : model.coordinates()) gt.joint_kinds.push_back(c.kind);
+  gt.joint_angles = std::move(frames.coordinates);
+  for (const ScaleGroup& g : model.scale_groups()) gt.scale_group_names.push_back(g.name);
+  gt.scales = out.subject.scales;
+  gt.marker_offsets_m = out.subject.marker_offsets_m;
+
+  if (options.occlusion) {
+    const KinematicModel& a = generator->model();
+    OcclusionOptions oo = options.occlusion_options;
+    oo.geom_groups = generator->map().occlusion_geom_groups;
+    OcclusionChecker checker(a.mj_model(), OcclusionPoints(a.mj_model(), generator->map().markers.markers()),
+                             generator->map().markers.scale_groups(),
+                             generator->GeneratorScales(out.subject.scales),
+                             out.subject.marker_offsets_m, oo);
+    const std::vector<double> qpos =
+        QposFromCoordinates(a.mj_model(), a.CoordinateNames(), frames.generator_values, T);
+    const int nq = a.mj_model()->nq;
+    const size_t C = rig.size();
+    gt.occluded.assign(static_cast<size_t>(T) * C * J, 0);
+    std::vector<Eigen::Vector3d> centres(C);
+    for (int t = 0; t < T; ++t) {
+      // The cameras in the generator's world frame of this frame.
+      const Eigen::Isometry3d from_world = frames.world_from_generator_world[t].inverse();
+      for (size_t c = 0; c < C; ++c) centres[c] = from_world * rig[c].CenterInWorld();
+      checker.ComputeFrame(&qpos[static_cast<size_t>(t) * nq], centres,
+                           &gt.occluded[static_cast<size_t>(t) * C * J]);
+    }
+  }
+  out.trial.ground_truth = std::move(gt);
+  WarnCamerasNotSeeing(rig, &out);
+  return out;
+}
+
+}  // namespace
+
 SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerMap& map,
                                       const Rig& rig, const SyntheticTrialOptions& options) {
   if (rig.empty()) HB_THROW("synthetic trial '", options.trial_id, "': the rig has no cameras");
@@ -52,6 +137,7 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
   // The generator: the model, or a copy with this subject's anatomy. Subject
   // k has the same anatomy in all its trials.
   options.anatomy.Check();
+  if (options.generator) return GenerateWithOtherModel(model, map, rig, options, motion, std::move(out));
   std::optional<KinematicModel> varied;
   if (options.anatomy.enabled) {
     out.anatomy = SampleAnatomy(model.mj_model(), options.anatomy, options.seed,
@@ -92,9 +178,7 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
 
   // Self-occlusion: rays from every camera centre to every marker.
   if (options.occlusion) {
-    std::vector<std::string> sites;
-    for (const MarkerMapEntry& e : map.markers()) sites.push_back(e.site);
-    OcclusionChecker checker(generator.mj_model(), SiteIds(generator.mj_model(), sites),
+    OcclusionChecker checker(generator.mj_model(), OcclusionPoints(generator.mj_model(), map.markers()),
                              map.scale_groups(),
                              out.subject.scales, out.subject.marker_offsets_m,
                              options.occlusion_options);

@@ -4,9 +4,10 @@
 // from the population, a motion of the library, forward kinematics of the
 // scaled generator with the subject's marker offsets, a rig, and self-occlusion
 // flags from ray casts against the generator's geoms. The generator is the
-// model itself, or with `anatomy.enabled` a per-subject copy with tilted hinge
-// axes, moved joint centres and varied couplings (synthetic/anatomy.h) that
-// the fitting model cannot copy. Detections are added by the
+// model itself, or another model (SyntheticTrialOptions::generator,
+// synthetic/generator.h), and with `anatomy.enabled` a per-subject copy of
+// either with tilted hinge axes, moved joint centres and varied couplings
+// (synthetic/anatomy.h) that the fitting model cannot copy. Detections are added by the
 // detector plugins (synthetic_error), not here.
 
 #include <cstdint>
@@ -17,6 +18,7 @@
 #include "core/kinematics.h"
 #include "core/marker_map.h"
 #include "synthetic/anatomy.h"
+#include "synthetic/generator.h"
 #include "synthetic/motions.h"
 #include "synthetic/occlusion.h"
 #include "synthetic/rigs.h"
@@ -33,6 +35,9 @@ struct SyntheticTrialOptions {
   SubjectOptions subject;       // population (its seed is derived from `seed`)
   MotionOptions motion;         // task, duration, fps, tremor (seed derived)
   AnatomyOptions anatomy;       // the generator's anatomy (synthetic/anatomy.h; off = the model's own)
+  // Another model as the generator (synthetic/generator.h; nullptr = the
+  // fit model itself). Not owned; it must outlive the call.
+  const Generator* generator = nullptr;
   bool occlusion = true;        // compute self-occlusion flags
   OcclusionOptions occlusion_options;
 };
