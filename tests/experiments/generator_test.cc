@@ -228,6 +228,16 @@ TEST(MyoArmGenerator, TrialsRecordRealisedAnglesAndAreBitIdentical) {
   for (size_t i = 0; i < va.size(); ++i) max_diff = std::max(max_diff, std::abs(va[i] - vc[i]));
   std::printf("  largest coordinate difference MyoArm vs own model: %.1f mm\n", max_diff * 1000);
   EXPECT_GT(max_diff, 0.005);
+  // Occlusion by MyoArm's skin geoms: some keypoints hidden, most not, as by ours.
+  auto fraction = [](const std::vector<uint8_t>& f) {
+    double n = 0;
+    for (uint8_t v : f) n += v;
+    return f.empty() ? -1.0 : n / f.size();
+  };
+  std::printf("  occluded fraction: MyoArm %.3f, own model %.3f\n", fraction(ga.occluded),
+              fraction(c.trial.ground_truth->occluded));
+  EXPECT_GT(fraction(ga.occluded), 0.02);
+  EXPECT_LT(fraction(ga.occluded), 0.6);
   // With anatomy variation the generator is MyoArm with tilted axes: hand
   // keypoints move, the trial is still deterministic.
   o.anatomy.enabled = true;
