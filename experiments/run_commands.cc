@@ -201,6 +201,12 @@ void SynthCommand(const std::string& config, const std::string& out_path,
 
 void RenderSyntheticTrial(const ExperimentSpec& point, const Trial& trial,
                           const SynthRenderOptions& render, std::ostream& log) {
+  // The render poses the fitted model with the ground truth's joint angles,
+  // which with a generator are another model's motion (NaN where it lacks one).
+  if (!point.data.generator.empty())
+    HB_THROW("synth --render: data.generator is set ('", point.data.generator,
+             "'); rendering draws the fitted model, not the generator: render without a "
+             "generator or leave out --render");
   const LoadedModel loaded = LoadExperimentModel(point);
   const GroundTruth& gt = *trial.ground_truth;
   const Eigen::VectorXd scales = Eigen::Map<const Eigen::VectorXd>(gt.scales.data(), gt.scales.size());
