@@ -5,9 +5,6 @@
 
 namespace hb {
 
-namespace {
-}
-
 const OptionFields<DltOptions>& DltOptions::Fields() {
   static const auto* f =
       &(*new OptionFields<DltOptions>("DltOptions"))

@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/rig_io.h"
 #include "detectors/person_selection.h"
+#include "tests/detectors/recordings_fixture.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -27,19 +28,9 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-std::string FixtureDir() { return testing::SourcePath("tests/data/recordings/trial1"); }
-
-const KeypointSet& Fixture5() {
-  static const KeypointSet set = KeypointSet::FromNames(
-      "fixture5", {"head", "neck", "lwrist", "rwrist", "hip"},
-      {{"head", "neck"}, {"neck", "lwrist"}, {"neck", "rwrist"}, {"neck", "hip"}});
-  return set;
-}
-
-const Rig& FixtureRig() {
-  static const Rig rig = ReadRig(FixtureDir() + "/calibration.toml");
-  return rig;
-}
+using testing::FixtureDir;
+using testing::Fixture5;
+using testing::FixtureRig;
 
 // [T][J] true points of the fixture, metres.
 Points3D FixtureTruth() {

@@ -15,6 +15,7 @@
 
 #include "core/rig_io.h"
 #include "detectors/precomputed.h"
+#include "tests/detectors/recordings_fixture.h"
 #include "tests/testing.h"
 
 namespace hb {
@@ -25,19 +26,9 @@ using ::testing::AnyOf;
 using ::testing::HasSubstr;
 using testing::ErrorOf;
 
-std::string FixtureDir() { return testing::SourcePath("tests/data/recordings/trial1"); }
-
-const KeypointSet& Fixture5() {
-  static const KeypointSet set = KeypointSet::FromNames(
-      "fixture5", {"head", "neck", "lwrist", "rwrist", "hip"},
-      {{"head", "neck"}, {"neck", "lwrist"}, {"neck", "rwrist"}, {"neck", "hip"}});
-  return set;
-}
-
-const Rig& FixtureRig() {
-  static const Rig rig = ReadRig(FixtureDir() + "/calibration.toml");
-  return rig;
-}
+using testing::FixtureDir;
+using testing::Fixture5;
+using testing::FixtureRig;
 
 class ToolFiles : public ::testing::Test {
  protected:
