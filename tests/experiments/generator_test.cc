@@ -12,11 +12,14 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 
 #include "core/angles.h"
 #include "core/kinematics.h"
 #include "core/marker_map.h"
 #include "experiments/builtin_plugins.h"
+#include "experiments/cli.h"
+#include "experiments/report_commands.h"
 #include "experiments/experiment.h"
 #include "experiments/yaml_config.h"
 #include "synthetic/generator.h"
@@ -317,6 +320,34 @@ TEST(GeneratorOptions, TheMyoArmConfigRunsItsGenerator) {
   const ExpandedExperiment e = ExpandTasks(spec, plugins);
   ASSERT_FALSE(e.tasks.empty());
   EXPECT_THAT(e.tasks[0].trial_data_config, Not(HasSubstr("missing")));
+}
+
+TEST(GeneratorOptions, AReportOfAGeneratedRunDrawsOverlaysOnBlankFramesAndSaysWhy) {
+  SKIP_WITHOUT_MYOARM();
+  // Renders would pose the fitted model in angles mapped back from MyoArm's
+  // (one of them NaN): the report draws on blank frames instead of failing.
+  testing::TempDir dir;
+  const std::string yaml = StrCat(
+      "name: g\nseed: 3\ndata: {source: synthetic, subjects: 1, trials_per_subject: 1, tasks: [A], "
+      "duration_s: 0.2, rig: ring, num_cameras: 3, image_width: 160, image_height: 120, "
+      "focal_px: 150, fps_hz: 30, generator: ", MyoArmPath(), ", generator_map: ", MapPath(),
+      "}\ndetectors:\n  - {name: d, plugin: synthetic_error, preset: rtm_hand5}\n"
+      "methods:\n  - {name: dlt, plugin: dlt}\n  - {name: robust, plugin: robust_triangulation}\n"
+      "compare: {baseline: dlt}\n");
+  testing::WriteFile(dir.File("g.yaml"), yaml);
+  std::vector<std::string> args = {"handbench", "run", dir.File("g.yaml"), "-o", dir.File("out"),
+                                   "-j", "1"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  ASSERT_EQ(RunCli(static_cast<int>(argv.size()), argv.data()), 0);
+  ReportOptions o;
+  o.out_dir = dir.File("report");
+  o.overlay_video = false;
+  std::ostringstream log;
+  const ReportSummary summary = WriteReport(dir.File("out/results.h5"), o, log);
+  EXPECT_THAT(Join(summary.notes, "\n"),
+              AllOf(HasSubstr("overlays: cannot render trial"), HasSubstr("data.generator"),
+                    HasSubstr("drawn on blank frames")));
 }
 
 }  // namespace
