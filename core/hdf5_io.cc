@@ -187,10 +187,7 @@ std::string ReadString(hid_t obj, const std::string& name, const std::string& fn
 
 std::vector<std::string> ReadStringDataset(hid_t loc, const std::string& name,
                                            const std::string& fname) {
-  if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) <= 0)
-    HB_THROW(fname, ": missing dataset '", name, "'");
-  Handle ds(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
-            H5Dclose);
+  Handle ds = OpenDataset(loc, name, fname);
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   Handle ftype(H5Dget_type(ds.get()), H5Tclose);
   return ReadStringValues(
@@ -241,12 +238,19 @@ void WriteDataset(hid_t loc, const std::string& name, const std::vector<hsize_t>
   if (!units.empty()) WriteString(ds.get(), "units", units, fname);
 }
 
-std::vector<hsize_t> DatasetShape(hid_t loc, const std::string& name, const std::string& fname) {
+Handle OpenDataset(hid_t loc, const std::string& name, const std::string& fname) {
   if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) <= 0)
     HB_THROW(fname, ": missing dataset '", name, "'");
-  Handle ds(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
-            H5Dclose);
-  Handle space(H5Dget_space(ds.get()), H5Sclose);
+  return Handle(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
+                H5Dclose);
+}
+
+std::vector<hsize_t> DatasetShape(hid_t loc, const std::string& name, const std::string& fname) {
+  return ShapeOf(OpenDataset(loc, name, fname).get(), name, fname);
+}
+
+std::vector<hsize_t> ShapeOf(hid_t ds, const std::string& name, const std::string& fname) {
+  Handle space(H5Dget_space(ds), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
   if (rank < 0) HB_THROW(fname, ": HDF5 error while reading the shape of dataset '", name, "'");
   std::vector<hsize_t> dims(rank);
@@ -257,9 +261,8 @@ std::vector<hsize_t> DatasetShape(hid_t loc, const std::string& name, const std:
 template <typename T>
 std::vector<T> ReadDataset(hid_t loc, const std::string& name, std::vector<hsize_t>* dims_out,
                            const std::string& fname) {
-  const std::vector<hsize_t> dims = DatasetShape(loc, name, fname);
-  Handle ds(Checked(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), fname, "opening dataset " + name),
-            H5Dclose);
+  Handle ds = OpenDataset(loc, name, fname);
+  const std::vector<hsize_t> dims = ShapeOf(ds.get(), name, fname);
   {
     Handle type(H5Dget_type(ds.get()), H5Tclose);
     const H5T_class_t cls = H5Tget_class(type.get());

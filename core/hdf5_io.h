@@ -168,6 +168,10 @@ HB_H5_DECLARE(int64_t)
 HB_H5_DECLARE(uint64_t)
 #undef HB_H5_DECLARE
 
+// Opens dataset `name` under `loc`; throws naming it when it is absent.
+Handle OpenDataset(hid_t loc, const std::string& name, const std::string& fname);
+// The shape of an open dataset.
+std::vector<hsize_t> ShapeOf(hid_t dataset, const std::string& name, const std::string& fname);
 // The shape of dataset `name` under `loc` (throws when it is absent).
 std::vector<hsize_t> DatasetShape(hid_t loc, const std::string& name, const std::string& fname);
 // "2x3x4".

@@ -190,11 +190,6 @@ double Number(const json& v, const Where& where) {
   HB_THROW(where(), " is ", v.type_name(), ", not a number");
 }
 
-Detection2D MakeDetection(double u, double v, double c) {
-  if (!(c > 0) || !std::isfinite(u) || !std::isfinite(v)) return {kNaN, kNaN, 0.0};
-  return {u, v, c};
-}
-
 // OpenPose: people[].<field> = [x, y, c] * n; c = 0 and a point with x = 0 or
 // y = 0 are missing (OpenPose writes (0, 0, 0) for a missing point; some
 // writers keep a confidence there). Those with confidence > 0 are counted.
@@ -226,7 +221,7 @@ std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string
         HB_THROW(where, "[", 3 * j + 2, "] = ", c, ": a confidence must be in [0, 1]");
       const bool zero = u == 0 || v == 0;
       if (zero && c > 0) ++*zero_coordinate_points;
-      person[j] = zero ? Detection2D{kNaN, kNaN, 0.0} : MakeDetection(u, v, c);
+      person[j] = zero ? Detection2D{kNaN, kNaN, 0.0} : DetectionOrMissing(u, v, c);
     }
     persons.push_back(std::move(person));
   }
@@ -270,7 +265,7 @@ Person ReadMmposeInstance(const json& inst, const std::string& where, size_t num
     if (s < 0 || s > 1)
       HB_THROW(where, ": score ", s, " of keypoint ", j,
                " is outside [0, 1] (clip_scores: true clips scores above 1)");
-    person[j] = MakeDetection(Number(pts[j][0], w), Number(pts[j][1], w), s);
+    person[j] = DetectionOrMissing(Number(pts[j][0], w), Number(pts[j][1], w), s);
   }
   return person;
 }
@@ -514,7 +509,7 @@ void ReadCsvFile(const std::string& file, const Rig& rig,
     if (std::isnan(conf)) conf = 0;
     if (conf < 0 || conf > 1)
       HB_THROW(where(), ": confidence = ", cells[col->confidence], " is outside [0, 1]");
-    cam.persons[i][j] = MakeDetection(u, v, conf);
+    cam.persons[i][j] = DetectionOrMissing(u, v, conf);
   }
   if (!col)
     HB_THROW(file, ": empty CSV file (needs the header frame,camera,keypoint,u,v,confidence)");

@@ -21,11 +21,6 @@ using namespace h5;  // NOLINT(build/namespaces): the toolkit of this file
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Points = std::vector<Detection2D>;
 
-Detection2D Point(double u, double v, double c) {
-  if (!std::isfinite(u) || !std::isfinite(v) || !(c > 0)) return {kNaN, kNaN, 0.0};
-  return {u, v, c};
-}
-
 bool AnyPoint(const Points& p) {
   return std::any_of(p.begin(), p.end(), [](const Detection2D& d) { return !d.IsMissing(); });
 }
@@ -44,8 +39,8 @@ Handle OpenReadOnly(const std::string& path, const std::string& what) {
 // An integer or boolean (h5py: an enum of int8) dataset as 0/1 flags.
 std::vector<uint8_t> ReadFlags(hid_t file, const std::string& name, std::vector<hsize_t>* dims,
                                const std::string& path) {
-  *dims = DatasetShape(file, name, path);
-  Handle ds(Checked(H5Dopen2(file, name.c_str(), H5P_DEFAULT), path, "opening " + name), H5Dclose);
+  Handle ds = OpenDataset(file, name, path);
+  *dims = ShapeOf(ds.get(), name, path);
   Handle type(H5Dget_type(ds.get()), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.get());
   if (cls == H5T_INTEGER) {
@@ -68,6 +63,11 @@ std::vector<uint8_t> ReadFlags(hid_t file, const std::string& name, std::vector<
 }
 
 }  // namespace
+
+Detection2D DetectionOrMissing(double u, double v, double confidence) {
+  if (!(confidence > 0) || !std::isfinite(u) || !std::isfinite(v)) return {kNaN, kNaN, 0.0};
+  return {u, v, confidence};
+}
 
 ToolCameraFile ReadSleapAnalysisFile(const std::string& path, bool clip_scores) {
   Handle file = OpenReadOnly(path, "SLEAP analysis HDF5 file");
@@ -125,7 +125,7 @@ ToolCameraFile ReadSleapAnalysisFile(const std::string& path, bool clip_scores) 
         if (s < 0 || s > 1)
           HB_THROW(path, ": point_scores of frame ", t, ", node ", out.keypoints[n], ", track ", k,
                    " = ", s, " is outside [0, 1] (clip_scores: true clips scores above 1)");
-        p[n] = Point(xy(k, 0, n, t), xy(k, 1, n, t), s);
+        p[n] = DetectionOrMissing(xy(k, 0, n, t), xy(k, 1, n, t), s);
       }
       if (AnyPoint(p)) persons.push_back(std::move(p));
     }
@@ -217,7 +217,7 @@ std::vector<Points> DlcPersons(const DlcColumns& cols, const double* row,
       if (c < 0 || c > 1)
         HB_THROW(where, ": likelihood of bodypart '", cols.bodyparts[b], "' = ", c,
                  " is outside [0, 1]");
-      p[b] = Point(row[i], row[i + 1], c);
+      p[b] = DetectionOrMissing(row[i], row[i + 1], c);
     }
     if (AnyPoint(p)) persons.push_back(std::move(p));
   }
@@ -551,7 +551,7 @@ ToolCameraFile ReadDlcH5File(const std::string& path) {
   Handle base(H5Tget_super(vtype.get()), H5Tclose);
   if (H5Tget_class(base.get()) != H5T_FLOAT)
     HB_THROW(path, ": ", table, " values_block_0 does not hold floating-point values");
-  const std::vector<hsize_t> dims = DatasetShape(file.get(), table, path);
+  const std::vector<hsize_t> dims = ShapeOf(ds.get(), table, path);
   if (dims.size() != 1) HB_THROW(path, ": ", table, " is not one-dimensional");
   const hsize_t rows = dims[0];
   if (ncols == 0 || rows > (hsize_t{1} << 31) / ncols)

@@ -43,6 +43,11 @@ struct ToolCameraFile {
   std::vector<std::string> notes;
 };
 
+// A detection as read from a file, or missing (NaN, confidence 0) when its
+// confidence is not positive or a coordinate is not finite: the rule of every
+// `precomputed` reader.
+Detection2D DetectionOrMissing(double u, double v, double confidence);
+
 // Throws hb::Error naming the file and the dataset, row or column for a file
 // that is not of the format, shapes that disagree, a score outside [0, 1]
 // (SLEAP: scores above 1 are clipped to 1 when `clip_scores`).
