@@ -90,7 +90,11 @@ hb_library(hb_experiments DIRS experiments
 target_sources(hb_experiments PRIVATE "${HB_QUICKSTART_CC}")
 
 # Paths compiled into the CLI: the shipped models are found from any directory.
-target_compile_definitions(hb_experiments PRIVATE HB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# Only the two files that use it get the definition, so that the other objects
+# do not depend on where the checkout is (ccache then shares them between
+# checkouts, e.g. git worktrees).
+set_source_files_properties(experiments/experiment.cc experiments/run_commands.cc
+  PROPERTIES COMPILE_DEFINITIONS HB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_executable(handbench experiments/main.cc)
 target_compile_options(handbench PRIVATE ${HB_WARNINGS})
@@ -136,10 +140,9 @@ if(HB_BUILD_TESTS)
     endif()
     add_executable(${exe} "${src}")
     target_compile_options(${exe} PRIVATE ${HB_WARNINGS})
+    # Paths come from tests/testing.h (SourcePath, HandbenchExe), not from
+    # definitions here, so test objects do not depend on the checkout's place.
     target_link_libraries(${exe} PRIVATE ${test_lib} hb_test_main)
-    target_compile_definitions(${exe} PRIVATE
-      HB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-      HB_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
     set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/tests")
     gtest_discover_tests(${exe} TEST_PREFIX "${ctest_prefix}${test_name}." DISCOVERY_TIMEOUT 60
                          WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

@@ -36,6 +36,8 @@ std::string SourcePath(const std::string& relative) {
   return (fs::path(HB_SOURCE_DIR) / relative).string();
 }
 
+std::string HandbenchExe() { return (fs::path(HB_BINARY_DIR) / "handbench").string(); }
+
 std::string SharedDataDir() {
   const fs::path p = fs::path(HB_SOURCE_DIR).parent_path() / "shared" / "data";
   return fs::is_directory(p) ? p.string() : std::string();

@@ -25,6 +25,8 @@ class TempDir {
 
 // Path of a file in the source tree: SourcePath("models/arm_hand_right.xml").
 std::string SourcePath(const std::string& relative);
+// The built handbench program (the build tree's top-level handbench).
+std::string HandbenchExe();
 // ../shared/data (next to the checkout); empty when absent, so tests can skip.
 std::string SharedDataDir();
 // Writes text to a file (throws on failure).

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/testing.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -27,7 +29,7 @@ struct Include {
 
 std::vector<Include> IncludesUnder(const std::string& folder) {
   std::vector<Include> out;
-  const fs::path root = fs::path(HB_SOURCE_DIR) / folder;
+  const fs::path root = fs::path(hb::testing::SourcePath(folder));
   if (!fs::exists(root)) return out;
   const std::regex re(R"(^\s*#\s*include\s*[<"]([^>"]+)[>"])");
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
@@ -40,7 +42,7 @@ std::vector<Include> IncludesUnder(const std::string& folder) {
       ++n;
       std::smatch m;
       if (std::regex_search(text, m, re))
-        out.push_back({fs::relative(entry.path(), HB_SOURCE_DIR).string(), n, m[1]});
+        out.push_back({fs::relative(entry.path(), hb::testing::SourcePath("")).string(), n, m[1]});
     }
   }
   return out;
@@ -77,7 +79,7 @@ TEST(IncludeMatrix, FoldersIncludeOnlyWhatTheyMay) {
                                     << "its own folder and lower layers (docs/architecture.md s.1)";
     }
   }
-  EXPECT_GT(checked, 10) << "found almost no includes: is HB_SOURCE_DIR right?";
+  EXPECT_GT(checked, 10) << "found almost no includes: is hb::testing::SourcePath right?";
 }
 
 TEST(IncludeMatrix, ThirdPartyLibrariesStayInTheirFolders) {
@@ -123,7 +125,7 @@ TEST(IncludeMatrix, MethodsNeverSeeGroundTruth) {
   // GroundTruth is declared in core/data.h, which methods need; what they
   // must not do is name it.
   const std::regex re(R"(\bGroundTruth\b|\bground_truth\b)");
-  const fs::path root = fs::path(HB_SOURCE_DIR) / "methods";
+  const fs::path root = fs::path(hb::testing::SourcePath("methods"));
   if (!fs::exists(root)) return;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
     std::ifstream in(entry.path());
@@ -132,7 +134,7 @@ TEST(IncludeMatrix, MethodsNeverSeeGroundTruth) {
     while (std::getline(in, text)) {
       ++n;
       EXPECT_FALSE(std::regex_search(text, re))
-          << fs::relative(entry.path(), HB_SOURCE_DIR).string() << ":" << n
+          << fs::relative(entry.path(), hb::testing::SourcePath("")).string() << ":" << n
           << " mentions ground truth; methods must never see it (docs/architecture.md s.1)";
     }
   }

@@ -239,7 +239,7 @@ TEST(BadInputs, FailedMoveIntoPlaceGivesTheReason) {
 // the binary: errors that say so (exit 1), and merge says why a task file is
 // unreadable.
 TEST(BadInputs, RunDirectoryProblemsAreNamed) {
-  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  const std::string exe = testing::HandbenchExe();
   const std::string config = testing::SourcePath("tests/bad_inputs/experiment/valid_minimal.yaml");
   testing::TempDir tmp;
   fs::create_directories(tmp.File("a"));

@@ -171,7 +171,7 @@ TEST(Cli, RigConvertWithUnitsWritesMetres) {
 // a YAML alias bomb, a zero-frame trial and a rig whose width OpenCV would
 // narrow.
 TEST(Cli, BadInputFilesExitWith1AndNameTheFile) {
-  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  const std::string exe = testing::HandbenchExe();
   testing::TempDir tmp;
   const auto corpus = [](const std::string& f) {
     return testing::SourcePath("tests/bad_inputs/" + f);

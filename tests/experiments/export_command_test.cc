@@ -293,7 +293,7 @@ TEST(ExportCommand, ADatasetWithoutReconstructionsIsAnError) {
 TEST(ExportCommand, CliWritesTheFilesAndRefusesBadOptions) {
   testing::TempDir dir;
   const std::string results = WriteResults(dir.File("results.h5"));
-  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  const std::string exe = testing::HandbenchExe();
   std::string log;
   ASSERT_EQ(testing::RunCommand(exe + " export " + results + " -o " + dir.File("out") +
                                     " --format trc,csv",

@@ -381,7 +381,7 @@ TEST(ModelCommands, PosePrintsMarkersAndRejectsBadNames) {
 }
 
 TEST(ModelCommands, CommandLine) {
-  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  const std::string exe = testing::HandbenchExe();
   if (!std::filesystem::exists(exe)) GTEST_SKIP() << "handbench not built";
   std::string output;
   EXPECT_EQ(testing::RunCommand(exe + " model info " + ModelPath(), &output), 0) << output;

@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string Exe() { return std::string(HB_BINARY_DIR) + "/handbench"; }
+std::string Exe() { return testing::HandbenchExe(); }
 
 // One quickstart run (through the real binary) shared by the tests below.
 class ReportCommand : public ::testing::Test {

@@ -389,7 +389,7 @@ TEST(Runner, KilledRunResumesWithoutRedoingFinishedTasks) {
   text.replace(text.find("duration_s: 1"), 13, "duration_s: 4");
   testing::WriteFile(config, text + "model: " + testing::SourcePath("models/arm_hand_right.xml") +
                                  "\n");
-  const std::string exe = std::string(HB_BINARY_DIR) + "/handbench";
+  const std::string exe = testing::HandbenchExe();
   const std::string out = dir.File("killed");
   // Start a run, kill -9 it once a few tasks have finished.
   const std::string cmd = "(" + exe + " run " + config + " -o " + out + " -j 1 & pid=$!; " +

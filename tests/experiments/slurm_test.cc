@@ -26,7 +26,7 @@ const char* kSweep =
     "  - {name: dlt, plugin: dlt, num_threads: 1}\n"
     "sweep: {detectors.0.epe_px: [2, 4, 8, 16]}\n";
 
-std::string Exe() { return std::string(HB_BINARY_DIR) + "/handbench"; }
+std::string Exe() { return testing::HandbenchExe(); }
 
 TEST(Slurm, WritesAnArrayScriptAndADependentMerge) {
   testing::TempDir dir;
