@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "core/error.h"
@@ -147,6 +149,13 @@ class ReprojectionBlock : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(3);
   }
 
+  int frame() const { return frame_; }
+  int marker() const { return marker_; }
+  const std::vector<int>& groups() const { return groups_; }
+  // d (|r|^2 / 2) / d marker position at the last evaluation with Jacobians
+  // (= A^T r): what the active set of the bounds needs of the gradient.
+  const Eigen::Vector3d& marker_gradient() const { return marker_gradient_; }
+
   bool Evaluate(double const* const* /*parameters: read from the cache*/, double* residuals,
                 double** jacobians) const override {
     const SharedData& d = *data_;
@@ -207,6 +216,7 @@ class ReprojectionBlock : public ceres::CostFunction {
     if (!jacobians) return true;
 
     const int out_rows = num_residuals();
+    marker_gradient_ = S.transpose() * Eigen::Map<const Eigen::VectorXd>(residuals, out_rows);
     int block = 0;
     for (int g : groups_) {
       const std::vector<int>& group = d.groups[g];
@@ -241,6 +251,8 @@ class ReprojectionBlock : public ceres::CostFunction {
   double normaliser_;
   double huber_px_;
   bool compress_ = false;
+  // Written by Evaluate (each block is evaluated by one thread at a time).
+  mutable Eigen::Vector3d marker_gradient_ = Eigen::Vector3d::Zero();
 };
 
 // offset_weight * L_beta for one marker: r = sqrt(2 lambda / (3 M)) offset.
@@ -259,6 +271,64 @@ class OffsetPrior : public ceres::SizedCostFunction<3, 3> {
 
  private:
   double factor_;
+};
+
+// Which entries of a parameter block are held, as a function of the point:
+// those held for good (Hold) and, with the active set on, those on a bound
+// that the cost's gradient pushes against (SolveWithBounds).
+struct BlockMask {
+  std::vector<double> lower, upper;  // bounds (+-inf: none)
+  std::vector<char> held;            // held for good
+  std::vector<char> pushed;          // on a bound, gradient pointing out of the box (last update)
+  bool active_set = true;            // false: only `held` (max_bound_solves 0)
+  bool lifted = false;               // true: nothing held (for the gradient)
+  bool OnBound(int i, double x) const { return x <= lower[i] || x >= upper[i]; }
+  bool Holds(int i, double x) const {
+    if (lifted) return false;
+    if (held[i]) return true;
+    return active_set && pushed[i] && OnBound(i, x);
+  }
+};
+
+// A parameter block whose held entries (BlockMask, evaluated at the point)
+// do not move: Plus adds the step to the free entries only and the Plus
+// Jacobian is the diagonal of the free ones, so a held entry's Jacobian
+// column is zero and Levenberg-Marquardt (whose damping keeps the system
+// definite) gives it a zero step. Because the mask is a function of the
+// point, Ceres computes the Jacobian of every accepted point with the set of
+// that point: the active set changes with the iterate, and the tangent space
+// keeps its size (unlike ceres::SubsetManifold), so the problem is never
+// rebuilt.
+class MaskedManifold : public ceres::Manifold {
+ public:
+  explicit MaskedManifold(const BlockMask* mask) : mask_(mask) {}
+  int AmbientSize() const override { return Size(); }
+  int TangentSize() const override { return Size(); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    for (int i = 0; i < Size(); ++i) x_plus_delta[i] = mask_->Holds(i, x[i]) ? x[i] : x[i] + delta[i];
+    return true;
+  }
+  bool PlusJacobian(const double* x, double* jacobian) const override {
+    Diagonal(x, jacobian);
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int i = 0; i < Size(); ++i) y_minus_x[i] = mask_->Holds(i, x[i]) ? 0.0 : y[i] - x[i];
+    return true;
+  }
+  bool MinusJacobian(const double* x, double* jacobian) const override {
+    Diagonal(x, jacobian);
+    return true;
+  }
+
+ private:
+  int Size() const { return static_cast<int>(mask_->held.size()); }
+  void Diagonal(const double* x, double* jacobian) const {
+    const int n = Size();
+    std::fill(jacobian, jacobian + n * n, 0.0);
+    for (int i = 0; i < n; ++i) jacobian[i * n + i] = mask_->Holds(i, x[i]) ? 0.0 : 1.0;
+  }
+  const BlockMask* mask_;
 };
 
 // The Ceres problem of the B-spline fit, with its shared data.
@@ -327,9 +397,10 @@ class BSplineProblem {
           for (int k = 0; k < 4; ++k) blocks.push_back(data_.ControlPoint(g, b.first + k));
         blocks.push_back(data_.Scales());
         blocks.push_back(data_.Offset(m));
-        problem_->AddResidualBlock(new ReprojectionBlock(&data_, t, m, marker_groups[m], views,
-                                                         normaliser, objective.huber_px, compress),
-                                   nullptr, blocks);
+        auto* block = new ReprojectionBlock(&data_, t, m, marker_groups[m], views, normaliser,
+                                            objective.huber_px, compress);
+        reprojection_blocks_.push_back(block);
+        problem_->AddResidualBlock(block, nullptr, blocks);
         ++num_detections_;
       }
       if (frame_has_data_[t]) data_.active_frames.push_back(t);
@@ -348,7 +419,8 @@ class BSplineProblem {
     for (int m = 0; m < M; ++m) blocks_.push_back(data_.Offset(m));
   }
 
-  // Joint limits on control points, scale bounds.
+  // Joint limits on control points, scale bounds (recorded for the active
+  // set of SolveWithBounds).
   void SetBounds(double min_scale, double max_scale) {
     const std::vector<Coordinate>& coordinates = data_.model->coordinates();
     for (size_t g = 0; g < data_.groups.size(); ++g)
@@ -357,21 +429,16 @@ class BSplineProblem {
         if (!problem_->HasParameterBlock(block)) continue;
         for (size_t p = 0; p < data_.groups[g].size(); ++p) {
           const Coordinate& c = coordinates[data_.groups[g][p]];
-          if (!c.limited) continue;
-          problem_->SetParameterLowerBound(block, static_cast<int>(p), c.lower);
-          problem_->SetParameterUpperBound(block, static_cast<int>(p), c.upper);
+          if (c.limited) Bound(block, static_cast<int>(p), c.lower, c.upper);
         }
       }
     if (problem_->HasParameterBlock(data_.Scales()))
-      for (int s = 0; s < data_.model->num_scales(); ++s) {
-        problem_->SetParameterLowerBound(data_.Scales(), s, min_scale);
-        problem_->SetParameterUpperBound(data_.Scales(), s, max_scale);
-      }
+      for (int s = 0; s < data_.model->num_scales(); ++s) Bound(data_.Scales(), s, min_scale, max_scale);
   }
 
   // Coordinates and scale groups that keep their starting values
   // (methods/observability.h): the entries of every control point of their
-  // group, the entries of the scales block.
+  // group, the entries of the scales block. Call after SetBounds.
   void Hold(const std::vector<int>& coordinates, const std::vector<int>& scales) {
     for (size_t g = 0; g < data_.groups.size(); ++g) {
       std::vector<int> entries;
@@ -381,12 +448,79 @@ class BSplineProblem {
           entries.push_back(static_cast<int>(p));
       for (int k = 0; k < data_.num_control_points; ++k) {
         double* block = data_.ControlPoint(static_cast<int>(g), k);
-        if (problem_->HasParameterBlock(block))
-          HoldEntries(problem_.get(), block, static_cast<int>(data_.groups[g].size()), entries);
+        if (problem_->HasParameterBlock(block)) HoldEntries(block, entries);
       }
     }
-    if (problem_->HasParameterBlock(data_.Scales()))
-      HoldEntries(problem_.get(), data_.Scales(), data_.model->num_scales(), scales);
+    if (problem_->HasParameterBlock(data_.Scales())) HoldEntries(data_.Scales(), scales);
+  }
+
+  // The active set of SolveWithBounds on (the bounded entries on a bound
+  // that the gradient pushes against are held) or off (only Hold's entries).
+  void SetActiveSet(bool on) {
+    for (auto& [block, mask] : masks_) mask.active_set = on;
+  }
+
+  // Marks the bounded entries on a bound whose gradient (`gradient(block, i)`)
+  // points out of the box: moving into it would raise the cost to first
+  // order, so they are held. Returns how many marks changed.
+  template <typename Gradient>
+  int UpdatePushed(const Gradient& gradient) {
+    int changed = 0;
+    for (auto& [block, mask] : masks_)
+      for (size_t i = 0; i < mask.held.size(); ++i) {
+        if (mask.held[i]) continue;
+        const double x = block[i];
+        const double g = gradient(block, static_cast<int>(i));
+        const char pushed = (x <= mask.lower[i] && g > 0) || (x >= mask.upper[i] && g < 0);
+        changed += pushed != mask.pushed[i];
+        mask.pushed[i] = pushed;
+      }
+    return changed;
+  }
+
+  // UpdatePushed with the exact gradient at the current values (a Ceres
+  // evaluation: not during a solve).
+  int UpdatePushedFromEvaluation() {
+    const Eigen::VectorXd gradient = Gradient();
+    const std::map<const double*, int> start = BlockStarts();
+    return UpdatePushed([&](const double* block, int i) { return gradient[start.at(block) + i]; });
+  }
+
+  // UpdatePushed with the gradient at the last Jacobian evaluation, from the
+  // marker gradients the residual blocks kept (during a solve, after a step:
+  // Ceres has evaluated the Jacobian at the new point).
+  int UpdatePushedFromLastJacobian() {
+    std::map<const double*, std::vector<double>> gradient;
+    for (const auto& [block, mask] : masks_) gradient[block].assign(mask.held.size(), 0.0);
+    const int G = data_.model->num_scales();
+    for (const ReprojectionBlock* r : reprojection_blocks_) {
+      const KinematicsResult& kin = data_.kinematics[r->frame()];
+      const Eigen::Vector3d& dm = r->marker_gradient();
+      const int m = r->marker();
+      const SplineBasis& b = data_.basis[r->frame()];
+      for (int g : r->groups())
+        for (int k = 0; k < 4; ++k) {
+          const auto it = gradient.find(data_.ControlPoint(g, b.first + k));
+          if (it == gradient.end()) continue;
+          const std::vector<int>& group = data_.groups[g];
+          for (size_t p = 0; p < group.size(); ++p)
+            it->second[p] += b.weights[k] * kin.dmarkers_dcoordinates.block<3, 1>(3 * m, group[p]).dot(dm);
+        }
+      const auto it = gradient.find(data_.Scales());
+      if (it != gradient.end())
+        for (int s = 0; s < G; ++s)
+          it->second[s] += kin.dmarkers_dscales.block<3, 1>(3 * m, s).dot(dm);
+    }
+    return UpdatePushed([&](const double* block, int i) { return gradient.at(block)[i]; });
+  }
+
+  // Entries held on a bound at the current values (not Hold's).
+  int NumHeldOnBounds() const {
+    int n = 0;
+    for (const auto& [block, mask] : masks_)
+      for (size_t i = 0; i < mask.held.size(); ++i)
+        n += !mask.held[i] && mask.Holds(static_cast<int>(i), block[i]);
+    return n;
   }
 
   void SetValues(const SplineControlPoints& control, const Eigen::VectorXd& scales,
@@ -438,6 +572,7 @@ class BSplineProblem {
   ceres::Problem& problem() { return *problem_; }
   const std::vector<double*>& blocks() const { return blocks_; }
   SharedData& data() { return data_; }
+  const KinematicModel& model() const { return *data_.model; }
   const std::vector<bool>& frame_has_data() const { return frame_has_data_; }
   int64_t num_detections() const { return num_detections_; }
 
@@ -448,6 +583,72 @@ class BSplineProblem {
   std::vector<double*> blocks_;
   std::vector<bool> frame_has_data_;
   int64_t num_detections_ = 0;
+
+  std::vector<const ReprojectionBlock*> reprojection_blocks_;  // owned by problem_
+  // The held entries of each block with bounds or held entries, read by its
+  // MaskedManifold (std::map: the addresses stay valid).
+  std::map<const double*, BlockMask> masks_;
+
+  // The block's mask, created with its MaskedManifold on first use.
+  BlockMask& Mask(double* block) {
+    auto it = masks_.find(block);
+    if (it != masks_.end()) return it->second;
+    const int size = problem_->ParameterBlockSize(block);
+    BlockMask& mask = masks_[block];
+    const double inf = std::numeric_limits<double>::infinity();
+    mask.lower.assign(size, -inf);
+    mask.upper.assign(size, inf);
+    mask.held.assign(size, 0);
+    mask.pushed.assign(size, 0);
+    problem_->SetManifold(block, new MaskedManifold(&mask));
+    return mask;
+  }
+
+  void Bound(double* block, int index, double lower, double upper) {
+    problem_->SetParameterLowerBound(block, index, lower);
+    problem_->SetParameterUpperBound(block, index, upper);
+    BlockMask& mask = Mask(block);
+    mask.lower[index] = lower;
+    mask.upper[index] = upper;
+  }
+
+  // Held for good: the block constant when every entry is.
+  void HoldEntries(double* block, const std::vector<int>& entries) {
+    if (entries.empty()) return;
+    const int size = problem_->ParameterBlockSize(block);
+    if (static_cast<int>(entries.size()) >= size) {
+      problem_->SetParameterBlockConstant(block);
+      return;
+    }
+    BlockMask& mask = Mask(block);
+    for (int i : entries) mask.held.at(i) = 1;
+  }
+
+  // Start of each block in the layout of Parameters().
+  std::map<const double*, int> BlockStarts() const {
+    std::map<const double*, int> start;
+    int i = 0;
+    for (double* block : blocks_) {
+      start[block] = i;
+      i += problem_->ParameterBlockSize(block);
+    }
+    return start;
+  }
+
+  // d cost / d parameters at the current values, every entry of the blocks
+  // that are not constant (nothing held for the evaluation).
+  Eigen::VectorXd Gradient() {
+    for (auto& [block, mask] : masks_) mask.lifted = true;
+    ceres::Problem::EvaluateOptions eval;
+    eval.parameter_blocks = blocks_;
+    eval.num_threads = 1;
+    std::vector<double> gradient;
+    double cost = 0;
+    const bool ok = problem_->Evaluate(eval, &cost, nullptr, &gradient, nullptr);
+    for (auto& [block, mask] : masks_) mask.lifted = false;
+    if (!ok) HB_THROW("end_to_end (bspline): the gradient at the bounds could not be evaluated");
+    return Eigen::Map<const Eigen::VectorXd>(gradient.data(), gradient.size());
+  }
 };
 
 }  // namespace
@@ -469,6 +670,10 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
                 "knot spacing in mean frame intervals", Rule::Positive())
            .Add("max_iterations", &O::max_iterations, "", "Levenberg-Marquardt iteration limit",
                 Rule::AtLeast(1))
+           .Add("max_bound_solves", &O::max_bound_solves, "",
+                "most Levenberg-Marquardt solves of the active set of the joint limits and scale "
+                "bounds (0 = one solve with Ceres's clipped steps)",
+                Rule::NonNegative())
            .Add("function_tolerance", &O::function_tolerance, "",
                 "stop when the relative cost decrease is below this", Rule::Positive())
            .Add("parameter_tolerance", &O::parameter_tolerance, "",
@@ -627,7 +832,86 @@ ceres::Solver::Options SolverOptions(const BSplineTrajectoryOptions& options,
   solver.num_threads = options.num_threads;
   solver.logging_type = ceres::SILENT;
   solver.minimizer_progress_to_stdout = false;
+  solver.minimizer_progress_to_stdout = false;
   return solver;
+}
+
+// What SolveWithBounds did.
+struct BoundedSolve {
+  ceres::Solver::Summary last;  // the last solve's summary
+  int iterations = 0;           // over all solves
+  double initial_cost = 0;      // before the first solve
+  int solves = 0;
+  int bounds_held = 0;          // entries held on their bound at the end
+  bool active_set_stable = false;
+  bool converged() const { return active_set_stable && last.termination_type == ceres::CONVERGENCE; }
+};
+
+// After every accepted step: the active set at the new point
+// (BSplineProblem::UpdatePushedFromLastJacobian). Ceres computed that point's
+// Jacobian before this callback, so an entry that changes sides is held or
+// freed from the next step on.
+class ActiveSetUpdate : public ceres::IterationCallback {
+ public:
+  explicit ActiveSetUpdate(BSplineProblem* problem) : problem_(problem) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.step_is_successful) problem_->UpdatePushedFromLastJacobian();
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  BSplineProblem* problem_;
+};
+
+// Levenberg-Marquardt with the joint limits and scale bounds handled by an
+// active set (a projected Newton method): the entries on a bound that the
+// gradient pushes against are held there (MaskedManifold), updated after
+// every accepted step. At a converged solve the set is checked with the exact
+// gradient; when it changes, a new solve goes on from there. Done
+// (converged) when a solve converges and the set holds -- a first-order
+// optimum of the bounded problem -- or when a solve after the first lowers
+// the cost by less than the function tolerance; not converged when the
+// solves (options.max_bound_solves) or the iterations (options.max_iterations,
+// over all solves) run out first.
+BoundedSolve SolveWithBounds(const BSplineTrajectoryOptions& options, BSplineProblem* problem) {
+  BoundedSolve out;
+  if (options.max_bound_solves == 0) {
+    // One solve with Ceres's clipped steps.
+    problem->SetActiveSet(false);
+    ceres::Solve(SolverOptions(options, problem), &problem->problem(), &out.last);
+    out.initial_cost = out.last.initial_cost;
+    out.iterations = static_cast<int>(out.last.iterations.size()) - 1;
+    out.active_set_stable = true;
+    out.solves = 1;
+    return out;
+  }
+  problem->SetActiveSet(true);
+  problem->UpdatePushedFromEvaluation();
+  ActiveSetUpdate update(problem);
+  for (out.solves = 1; out.solves <= options.max_bound_solves; ++out.solves) {
+    ceres::Solver::Options solver = SolverOptions(options, problem);
+    solver.max_num_iterations = std::max(1, options.max_iterations - out.iterations);
+    solver.callbacks.push_back(&update);
+    // The callback reads the parameters: Ceres keeps them current.
+    solver.update_state_every_iteration = true;
+    ceres::Solve(solver, &problem->problem(), &out.last);
+    if (out.solves == 1) out.initial_cost = out.last.initial_cost;
+    out.iterations += static_cast<int>(out.last.iterations.size()) - 1;
+    if (!out.last.IsSolutionUsable() || out.last.termination_type != ceres::CONVERGENCE) break;
+    // The set at the solution, from the exact gradient.
+    const int changed = problem->UpdatePushedFromEvaluation();
+    // Converged: a solve from the previous solution (a fresh trust region,
+    // the set updated) that changed the cost by less than Ceres's function
+    // tolerance. Ceres's own test can stop a solve early after a step the
+    // bounds clipped (a small decrease), so one solve is not enough.
+    const bool negligible = out.solves > 1 && out.last.initial_cost - out.last.final_cost <=
+                                                  options.function_tolerance * out.last.initial_cost;
+    out.active_set_stable = negligible && changed == 0;
+    if (out.active_set_stable || out.iterations >= options.max_iterations) break;
+  }
+  out.solves = std::min(out.solves, options.max_bound_solves);
+  out.bounds_held = problem->NumHeldOnBounds();
+  return out;
 }
 
 // The solved problem as a fit: the spline evaluated at every frame (kValid
@@ -636,12 +920,19 @@ ceres::Solver::Options SolverOptions(const BSplineTrajectoryOptions& options,
 // not set).
 ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
                    const UniformCubicBSpline& spline, const BSplineProblem& problem,
-                   const ceres::Solver::Summary& summary) {
+                   const BoundedSolve& solve) {
+  const ceres::Solver::Summary& summary = solve.last;
   const int T = observations.num_frames();
   ModelFit fit;
   fit.scales = problem.Scales();
   fit.offsets = problem.Offsets();
   fit.coordinates = spline.EvaluateAll(problem.Control(), observations.timestamps_s());
+  // Inside the limits, as the control points are (convex hull property); the
+  // clamp removes the rounding of the weights' sum.
+  for (int i = 0; i < fit.coordinates.cols(); ++i) {
+    const Coordinate& c = problem.model().coordinates()[i];
+    if (c.limited) fit.coordinates.col(i) = fit.coordinates.col(i).cwiseMax(c.lower).cwiseMin(c.upper);
+  }
   fit.frame_status.resize(T);
   int valid = 0;
   const bool usable_solution = summary.IsSolutionUsable() && fit.coordinates.allFinite() &&
@@ -655,10 +946,10 @@ ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
     fit.frame_status[t] = problem.frame_has_data()[t] ? PointStatus::kValid : PointStatus::kInterpolated;
     valid += problem.frame_has_data()[t];
   }
-  fit.summary.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  fit.summary.initial_cost = summary.initial_cost;
+  fit.summary.iterations = solve.iterations;
+  fit.summary.initial_cost = solve.initial_cost;
   fit.summary.final_cost = summary.final_cost;
-  fit.summary.converged = summary.termination_type == ceres::CONVERGENCE;
+  fit.summary.converged = solve.converged();
   fit.summary.solves = 1;
   fit.summary.solves_not_converged = fit.summary.converged ? 0 : 1;
   fit.frame_converged.assign(T, usable_solution && fit.summary.converged ? 1 : 0);
@@ -667,7 +958,9 @@ ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
       StrCat("bspline: ", spline.num_control_points(), " control points x ", fit.coordinates.cols(),
              " coordinates, ", problem.num_detections(), " (frame, keypoint) blocks; ", valid,
              " valid and ", T - valid, " interpolated frames",
-             usable_solution ? "" : " (solution unusable: every frame failed)", "; ceres: ",
+             usable_solution ? "" : " (solution unusable: every frame failed)", "; ",
+             solve.solves, " solve(s), ", solve.bounds_held, " bounded entries held on their bound",
+             solve.active_set_stable ? "" : " (active set still changing)", "; ceres (last solve): ",
              summary.BriefReport());
   return fit;
 }
@@ -705,11 +998,8 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   problem.SetBounds(options.min_scale, options.max_scale);
   problem.Hold(held, held_scales);
 
-  const ceres::Solver::Options solver = SolverOptions(options, &problem);
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem.problem(), &summary);
-
-  ModelFit fit = SolvedFit(observations, init, spline, problem, summary);
+  const BoundedSolve solve = SolveWithBounds(options, &problem);
+  ModelFit fit = SolvedFit(observations, init, spline, problem, solve);
   fit.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return fit;

@@ -52,17 +52,28 @@ struct BSplineTrajectoryOptions {
   // hand MPJPE 1.09 vs 1.18 mm on rtm_hand5; 8 frames gave 1.02 mm on the
   // slow letter A but flattens faster motion). Sweep: docs/methods/end_to_end.md.
   double knot_spacing_frames = 5;
-  // Levenberg-Marquardt iteration limit. With the detector-scaled Huber
-  // threshold (EndToEndOptions::huber_median_factor) the solve converges in
-  // 30-50 iterations, but the 3D error is within 0.3% of the converged one
-  // after 20 (10: 2%), which keeps the 30 s benchmark trial under its 20 s
-  // target; docs/methods/end_to_end.md "Convergence".
+  // Levenberg-Marquardt iteration limit, over all the solves of the active
+  // set (max_bound_solves). On the 30 s benchmark trial the default fit
+  // converges in 10 iterations (docs/methods/end_to_end.md "Convergence").
   int max_iterations = 20;
+  // The joint limits on control points and the scale bounds are handled by
+  // an active set: every bounded entry on its bound is held there (its
+  // Jacobian column masked), and at a converged solve the held entries whose
+  // gradient points into the box are released for a new solve from there.
+  // The fit has converged when a solve converges and releases none, or when
+  // a solve after the first changes the cost by less than
+  // function_tolerance. Ceres alone clips each step to the box, which its
+  // Levenberg-Marquardt model does not know: with entries pressed on their
+  // limits it took short steps (gain ratios ~0.15) and stopped at its
+  // iteration cap. At most this many solves; 0 = one Ceres solve with
+  // clipped steps (the behaviour before 2026-12-22).
+  int max_bound_solves = 8;
   // Ceres convergence tests: relative cost decrease, relative step size,
-  // max-norm of the projected gradient. Ceres's default 1e-6 (1e-4 stopped
-  // some solves with small Huber thresholds after 1-2 iterations, 0.05 mm
-  // short of convergence).
-  double function_tolerance = 1e-6;
+  // max-norm of the projected gradient. 1e-5 (Ceres's default 1e-6 took 15
+  // instead of 10 iterations on the benchmark trial for a 0.0004 mm
+  // difference in true error; 1e-4 stopped some solves with small Huber
+  // thresholds after 1-2 iterations, 0.05 mm short of convergence).
+  double function_tolerance = 1e-5;
   double parameter_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
   // "sparse_normal_cholesky" (SuiteSparse Cholesky of J^T J, fill-reducing

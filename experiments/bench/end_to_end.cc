@@ -12,7 +12,13 @@
 // initialisation with knot spacing <knots> frames, residual compression on (1) or off (0), CHOLMOD
 // (1) or Eigen's sparse Cholesky (0), the Huber threshold scaled to the initial errors (1, the
 // plugin's default) or the paper's 1 px (0); the other solver settings at their defaults.
-// BM_EndToEndBSplinePreviousDefaults: the reference, the settings before the adaptive threshold.
+// BM_EndToEndBSplineClippedSteps: the reference for the defaults, the bounds as before
+// 2026-12-22 (one Ceres solve whose steps are clipped to the joint limits, max_bound_solves 0,
+// function tolerance 1e-6).
+// BM_EndToEndBSplinePreviousDefaults: the settings before the adaptive threshold.
+// BM_EndToEndGrowth/<frames>/<cameras>: the default fit (from two-stage) on a trial of that
+// many frames, on the flir8 rig (8) or a ring of 4 or 16 cameras with flir8's lens model, to
+// state how time grows with trial length and cameras.
 // BM_EndToEndMethod: the whole plugin (initialisation included). Counters: mpjpe_mm (true mean 3D
 // marker error of the fit), init_mpjpe_mm (of the two-stage fit), lm_iterations, paper_ratio (267 s
 // / wall seconds of one fit), huber_px.
@@ -24,6 +30,8 @@
 #include "methods/end_to_end.h"
 #include "methods/reprojection_objective.h"
 #include "methods/two_stage.h"
+#include "synthetic/rigs.h"
+#include "synthetic/trial.h"
 
 namespace hb {
 namespace {
@@ -116,12 +124,23 @@ BENCHMARK(BM_EndToEndBSpline)
     ->Iterations(1)
     ->UseRealTime();
 
-// The reference in the same run: the defaults before the adaptive Huber
-// threshold (knots every 3 frames, Huber 1 px, at most 30 iterations,
-// function tolerance 1e-4).
+// The reference in the same run: the bounds handled by Ceres alone, as
+// before the active set (and Ceres's default function tolerance).
+void BM_EndToEndBSplineClippedSteps(benchmark::State& state) {
+  const Fixture& f = F();
+  BSplineTrajectoryOptions options;
+  options.max_bound_solves = 0;
+  options.function_tolerance = 1e-6;
+  RunFit(state, f, Objective(f, true), options);
+}
+BENCHMARK(BM_EndToEndBSplineClippedSteps)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// The defaults before the adaptive Huber threshold (knots every 3 frames,
+// Huber 1 px, at most 30 iterations, function tolerance 1e-4, clipped steps).
 void BM_EndToEndBSplinePreviousDefaults(benchmark::State& state) {
   const Fixture& f = F();
   BSplineTrajectoryOptions options;
+  options.max_bound_solves = 0;
   options.knot_spacing_frames = 3;
   options.max_iterations = 30;
   options.function_tolerance = 1e-4;
@@ -143,14 +162,71 @@ void BM_EndToEndMethod(benchmark::State& state) {
   input.rig = &f.trial.rig;
   input.model = &f.model;
   double seconds = 0;
+  Reconstruction r;
   for (auto _ : state) {
-    const Reconstruction r = method.Reconstruct(input);
+    r = method.Reconstruct(input);
     seconds = r.summary.seconds;
     benchmark::DoNotOptimize(r.keypoints_in_world.at(0, 0).data());
   }
   state.counters["paper_ratio"] = kPaperSeconds / seconds;
+  state.counters["lm_iterations"] = r.summary.iterations;
+  state.SetLabel(r.summary.converged ? "converged" : "not converged");
 }
 BENCHMARK(BM_EndToEndMethod)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// A trial of `frames` frames (30 fps, letter A, seed 7) on `cameras` cameras
+// (flir8 for 8, else a ring with flir8's lens model), its rtm_hand5
+// detections and two-stage fit.
+struct GrowthFixture {
+  Rig rig;
+  Trial trial;
+  Observations2D observations;
+  ModelFit init;
+  GrowthFixture(int frames, int cameras) {
+    if (cameras == 8) {
+      rig = bench::Flir8Rig();
+    } else {
+      RigPresetOptions o;
+      o.preset = "ring";
+      o.num_cameras = cameras;
+      o.lens_model = "OPENCV8";
+      rig = MakeRig(o).rig;
+    }
+    trial = GenerateSyntheticTrial(bench::ShippedModel(), bench::ShippedMarkerMap(), rig,
+                                   bench::TrialOptions("A", frames / 30.0, 30, 7))
+                .trial;
+    observations = bench::Detect(trial, DetectorOptions(), DeriveSeed(7, 1));
+    init = FitTwoStage(observations, trial.rig, bench::ShippedModel(), TwoStageOptions());
+  }
+};
+
+void BM_EndToEndGrowth(benchmark::State& state) {
+  const GrowthFixture f(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const KinematicModel& model = bench::ShippedModel();
+  EndToEndOptions e2e;
+  const ReprojectionObjectiveOptions objective = e2e.ObjectiveFor(f.observations, f.trial.rig, model, f.init);
+  ModelFit fit;
+  for (auto _ : state) {
+    fit = FitBSplineTrajectory(f.observations, f.trial.rig, model, f.init, objective, e2e.bspline);
+    benchmark::DoNotOptimize(fit.coordinates.data());
+  }
+  state.counters["mpjpe_mm"] = bench::MarkerMpjpeMm(model, f.trial.keypoints, fit, *f.trial.ground_truth);
+  state.counters["init_mpjpe_mm"] = bench::MarkerMpjpeMm(model, f.trial.keypoints, f.init, *f.trial.ground_truth);
+  state.counters["lm_iterations"] = fit.summary.iterations;
+  state.counters["s_per_1000_frames"] = fit.summary.seconds * 1000.0 / static_cast<double>(state.range(0));
+  state.SetLabel(fit.summary.converged ? "converged" : "not converged");
+}
+BENCHMARK(BM_EndToEndGrowth)
+    ->ArgNames({"frames", "cameras"})
+    ->Args({300, 8})
+    ->Args({900, 8})
+    ->Args({1800, 8})
+    ->Args({3600, 8})
+    ->Args({900, 4})
+    ->Args({900, 16})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace hb

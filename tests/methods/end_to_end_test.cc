@@ -296,7 +296,7 @@ TEST(FitBSplineTrajectory, InitialFailedFramesAreSkipped) {
   }
   const ModelFit fit = Fit(s, init);
   EXPECT_TRUE(fit.coordinates.allFinite());
-  EXPECT_LT(MarkerError(fit, s).second, 1e-3);
+  EXPECT_LT(MarkerError(fit, s).second, 1e-3) << fit.summary.message;
 }
 
 using hb::testing::ErrorOf;
