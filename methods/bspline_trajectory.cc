@@ -653,6 +653,34 @@ class BSplineProblem {
 
 }  // namespace
 
+double EstimateBSplineProblemBytes(const Observations2D& observations, const KinematicModel& model,
+                                   const ReprojectionObjectiveOptions& objective) {
+  const std::vector<int> marker = MarkerIndexForKeypoints(model, observations.keypoints());
+  int64_t blocks = 0;
+  for (int t = 0; t < observations.num_frames(); ++t)
+    for (int j = 0; j < observations.num_keypoints(); ++j) {
+      if (marker[j] < 0) continue;
+      for (int c = 0; c < observations.num_cameras(); ++c)
+        if (UsesDetection(observations.at(t, c, j), objective)) {
+          ++blocks;
+          break;
+        }
+    }
+  return static_cast<double>(blocks) * kBSplineBytesPerBlock;
+}
+
+void CheckBSplineProblemSize(const Observations2D& observations, const KinematicModel& model,
+                             const ReprojectionObjectiveOptions& objective,
+                             const BSplineTrajectoryOptions& options) {
+  const double gb = EstimateBSplineProblemBytes(observations, model, objective) / 1e9;
+  if (gb > options.max_memory_gb)
+    HB_THROW("end_to_end (bspline): the trial's ", observations.num_frames(),
+             " frames would make a problem of about ", gb, " GB (", kBSplineBytesPerBlock / 1e3,
+             " kB per (frame, keypoint) block), more than max_memory_gb = ", options.max_memory_gb,
+             ". Fit shorter trials (split the recording), or raise end_to_end's max_memory_gb if the "
+             "machine has the memory");
+}
+
 void CheckTrajectoryFitInput(const Observations2D& observations, const Rig& rig) {
   if (rig.size() < 2)
     HB_THROW("end_to_end: needs at least 2 cameras, the rig has ", rig.size());
@@ -694,6 +722,10 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
                 Rule::OneOf({"eigen_sparse", "suite_sparse"}))
            .Add("min_scale", &O::min_scale, "", "lower bound of every scale", Rule::Positive())
            .Add("max_scale", &O::max_scale, "", "upper bound of every scale", Rule::Positive())
+           .Add("max_memory_gb", &O::max_memory_gb, "GB",
+                "largest problem the fit builds (estimated from its blocks); a longer trial is "
+                "an error",
+                Rule::Positive())
            .Add("num_threads", &O::num_threads, "",
                 "solver threads; 1 = bit-reproducible, > 1 is faster but not",
                 Rule::AtLeast(1));
@@ -989,6 +1021,7 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   for (int c : held) control.col(c).setConstant(neutral[c]);
   for (int g : held_scales) scales[g] = 1;
 
+  CheckBSplineProblemSize(observations, model, objective, options);
   BSplineProblem problem(observations, rig, model, spline, objective, options.compress_residuals,
                          options.num_threads);
   if (problem.num_detections() == 0)

@@ -98,6 +98,12 @@ struct BSplineTrajectoryOptions {
   // machine load; > 1 is faster on one big trial but NOT bit-reproducible
   // (Ceres sums per thread in a scheduling-dependent order, docs/architecture.md s.11).
   int num_threads = 1;
+  // Largest problem the fit builds, in GB of memory, estimated from its
+  // (frame, keypoint) blocks (EstimateBSplineProblemBytes). The fit's memory
+  // grows linearly with the trial (about 0.2 MB per frame of 28 keypoints:
+  // 22 GB for an hour at 30 fps), so a longer trial is refused with an error
+  // before anything is computed. 8 GB: about 20 minutes at 30 fps.
+  double max_memory_gb = 8;
 
   // The field rules plus min_scale < max_scale; throws hb::Error naming the field.
   void Check() const;
@@ -158,6 +164,19 @@ BSplineProblemEvaluation EvaluateBSplineProblem(
     const Eigen::VectorXd& scales, const MarkerPoints& offsets,
     const ReprojectionObjectiveOptions& objective, bool compress_residuals,
     Eigen::VectorXd* parameters, const Eigen::VectorXd* set_parameters);
+
+// Memory of the B-spline problem of these observations, bytes: the
+// (frame, keypoint) blocks with a usable detection of a keypoint with a marker
+// (gated or not) x kBSplineBytesPerBlock, measured (docs/performance.md
+// "End-to-end").
+constexpr double kBSplineBytesPerBlock = 7300;
+double EstimateBSplineProblemBytes(const Observations2D& observations, const KinematicModel& model,
+                                   const ReprojectionObjectiveOptions& objective);
+// Throws hb::Error ("end_to_end (bspline): ...") when that estimate exceeds
+// options.max_memory_gb, naming the frames, the estimate and the option.
+void CheckBSplineProblemSize(const Observations2D& observations, const KinematicModel& model,
+                             const ReprojectionObjectiveOptions& objective,
+                             const BSplineTrajectoryOptions& options);
 
 // The input checks of the B-spline fit, which the end_to_end plugin makes
 // before its two-stage initialisation: at least 2 cameras, as many in the rig

@@ -93,6 +93,9 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
     HB_THROW("end_to_end: needs observations, a rig and a kinematic model");
   const Observations2D& observations = *input.observations;
   CheckTrajectoryFitInput(observations, *input.rig);
+  // A trial too long for the fit's memory fails before the initialisation.
+  if (options_.trajectory == "bspline")
+    CheckBSplineProblemSize(observations, *input.model, options_.Objective(), options_.bspline);
   TwoStageOptions two_stage;
   two_stage.views.min_confidence = options_.min_confidence;
   // The run's two_stage task for this trial and detector computes the same

@@ -426,6 +426,29 @@ TEST(EndToEndMethod, SharesItsTwoStageInitialisationWithTheTwoStageMethod) {
   EXPECT_EQ(cache.computed, 2);
 }
 
+// The memory bound: the estimate counts the (frame, keypoint) blocks with a
+// usable detection, and a problem over max_memory_gb is refused, by the fit
+// and by the plugin before its two-stage initialisation, naming the option.
+TEST(EndToEndMethod, RefusesAProblemOverItsMemoryBound) {
+  Synthetic s = MakeSynthetic(10, 0, false);
+  const ReprojectionObjectiveOptions objective;
+  EXPECT_DOUBLE_EQ(EstimateBSplineProblemBytes(s.observations, Model(), objective),
+                   10 * 28 * kBSplineBytesPerBlock);
+  for (int c = 0; c < 8; ++c) s.observations.SetMissing(4, c, 7);
+  EXPECT_DOUBLE_EQ(EstimateBSplineProblemBytes(s.observations, Model(), objective),
+                   (10 * 28 - 1) * kBSplineBytesPerBlock);
+  BSplineTrajectoryOptions options;
+  options.max_memory_gb = 1e-3;  // 1 MB: less than 279 blocks x 7.3 kB
+  EXPECT_THAT(ErrorOf([&] { Fit(s, PerturbedInit(s, 0.01), options); }),
+              AllOf(HasSubstr("10 frames"), HasSubstr("max_memory_gb = 0.001")));
+  EndToEndOptions e2e;
+  e2e.bspline.max_memory_gb = 1e-3;
+  const MethodInput input = InputFor(s);
+  EXPECT_THAT(ErrorOf([&] { EndToEndMethod(e2e).Reconstruct(input); }), HasSubstr("max_memory_gb"));
+  options.max_memory_gb = 0;
+  EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("max_memory_gb"));
+}
+
 TEST(EndToEndMethod, ReconstructsFromTheTwoStageFit) {
   const Synthetic s = MakeSynthetic(30, 1, false);
   MethodInput input = InputFor(s);
