@@ -331,12 +331,24 @@ class MaskedManifold : public ceres::Manifold {
   const BlockMask* mask_;
 };
 
+// The part of the trial a problem covers (FitBSplineTrajectory's windows):
+// the frames whose 4 control points are in [begin, end), with the first 3 of
+// them held (they continue the previous window's curve) and the subject
+// (scales, offsets) held when asked.
+struct SplineWindow {
+  int begin = 0;
+  int end = std::numeric_limits<int>::max();
+  bool hold_start = false;
+  bool hold_subject = false;
+  bool Covers(const SplineBasis& b) const { return b.first >= begin && b.first + 4 <= end; }
+};
+
 // The Ceres problem of the B-spline fit, with its shared data.
 class BSplineProblem {
  public:
   BSplineProblem(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
                  const UniformCubicBSpline& spline, const ReprojectionObjectiveOptions& objective,
-                 bool compress, int num_threads)
+                 bool compress, int num_threads, const SplineWindow& window = {})
       : cache_(&data_) {
     const int T = observations.num_frames();
     const int C = observations.num_cameras();
@@ -381,6 +393,7 @@ class BSplineProblem {
     frame_has_data_.assign(T, false);
     std::vector<View> views;
     for (int t = 0; t < T; ++t) {
+      if (!window.Covers(data_.basis[t])) continue;
       for (int j = 0; j < observations.num_keypoints(); ++j) {
         const int m = marker[j];
         if (m < 0) continue;
@@ -406,8 +419,9 @@ class BSplineProblem {
       if (frame_has_data_[t]) data_.active_frames.push_back(t);
     }
     const double prior = std::sqrt(2 * objective.offset_weight / (3.0 * M));
-    for (int m = 0; m < M; ++m)
-      problem_->AddResidualBlock(new OffsetPrior(prior), nullptr, data_.Offset(m));
+    if (!window.hold_subject)
+      for (int m = 0; m < M; ++m)
+        problem_->AddResidualBlock(new OffsetPrior(prior), nullptr, data_.Offset(m));
 
     // Parameter blocks in layout order (those in the problem).
     for (size_t g = 0; g < data_.groups.size(); ++g)
@@ -416,7 +430,22 @@ class BSplineProblem {
         if (problem_->HasParameterBlock(block)) blocks_.push_back(block);
       }
     if (problem_->HasParameterBlock(data_.Scales())) blocks_.push_back(data_.Scales());
-    for (int m = 0; m < M; ++m) blocks_.push_back(data_.Offset(m));
+    for (int m = 0; m < M; ++m)
+      if (problem_->HasParameterBlock(data_.Offset(m))) blocks_.push_back(data_.Offset(m));
+    window_ = window;
+  }
+
+  // The window's held parameters (SplineWindow): call after SetBounds and Hold.
+  void HoldWindow() {
+    if (window_.hold_start)
+      for (size_t g = 0; g < data_.groups.size(); ++g)
+        for (int k = window_.begin; k < window_.begin + 3 && k < data_.num_control_points; ++k) {
+          double* block = data_.ControlPoint(static_cast<int>(g), k);
+          if (problem_->HasParameterBlock(block)) problem_->SetParameterBlockConstant(block);
+        }
+    if (window_.hold_subject)
+      for (double* block : blocks_)
+        if (block >= data_.Scales()) problem_->SetParameterBlockConstant(block);
   }
 
   // Joint limits on control points, scale bounds (recorded for the active
@@ -585,6 +614,7 @@ class BSplineProblem {
   int64_t num_detections_ = 0;
 
   std::vector<const ReprojectionBlock*> reprojection_blocks_;  // owned by problem_
+  SplineWindow window_;
   // The held entries of each block with bounds or held entries, read by its
   // MaskedManifold (std::map: the addresses stay valid).
   std::map<const double*, BlockMask> masks_;
@@ -672,13 +702,19 @@ double EstimateBSplineProblemBytes(const Observations2D& observations, const Kin
 void CheckBSplineProblemSize(const Observations2D& observations, const KinematicModel& model,
                              const ReprojectionObjectiveOptions& objective,
                              const BSplineTrajectoryOptions& options) {
-  const double gb = EstimateBSplineProblemBytes(observations, model, objective) / 1e9;
+  const int T = observations.num_frames();
+  double gb = EstimateBSplineProblemBytes(observations, model, objective) / 1e9;
+  // Windows: a window's share of the trial's blocks at the trial's mean
+  // density (a window spans window_frames / knot spacing + 3 control points:
+  // about window_frames + 3 knot spacings of frames).
+  const bool windowed = options.window_frames > 0 && T > options.window_frames;
+  if (windowed) gb *= std::min(1.0, (options.window_frames + 3 * options.knot_spacing_frames) / T);
   if (gb > options.max_memory_gb)
-    HB_THROW("end_to_end (bspline): the trial's ", observations.num_frames(),
+    HB_THROW("end_to_end (bspline): ", windowed ? "a window of the trial's " : "the trial's ", T,
              " frames would make a problem of about ", gb, " GB (", kBSplineBytesPerBlock / 1e3,
              " kB per (frame, keypoint) block), more than max_memory_gb = ", options.max_memory_gb,
-             ". Fit shorter trials (split the recording), or raise end_to_end's max_memory_gb if the "
-             "machine has the memory");
+             ". Fit it in windows (end_to_end's window_frames, e.g. 9000 = 5 min at 30 fps), fit "
+             "shorter trials, or raise max_memory_gb if the machine has the memory");
 }
 
 void CheckTrajectoryFitInput(const Observations2D& observations, const Rig& rig) {
@@ -722,6 +758,13 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
                 Rule::OneOf({"eigen_sparse", "suite_sparse"}))
            .Add("min_scale", &O::min_scale, "", "lower bound of every scale", Rule::Positive())
            .Add("max_scale", &O::max_scale, "", "upper bound of every scale", Rule::Positive())
+           .Add("window_frames", &O::window_frames, "frames",
+                "0: fit the whole trial in one problem; > 0: a longer trial is fitted in "
+                "consecutive windows of this many frames (the subject fitted in the first)",
+                Rule::NonNegative())
+           .Add("window_overlap_frames", &O::window_overlap_frames, "frames",
+                "frames a window refits of the previous one (with window_frames)",
+                Rule::NonNegative())
            .Add("max_memory_gb", &O::max_memory_gb, "GB",
                 "largest problem the fit builds (estimated from its blocks); a longer trial is "
                 "an error",
@@ -734,6 +777,10 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
 
 void BSplineTrajectoryOptions::Check() const {
   Fields().Check(*this);
+  if (window_frames > 0 && !(window_frames >= window_overlap_frames + 2 * knot_spacing_frames))
+    HB_THROW("BSplineTrajectoryOptions::window_frames = ", window_frames, ", window_overlap_frames = ",
+             window_overlap_frames, ", knot_spacing_frames = ", knot_spacing_frames,
+             ". Violated constraint: window_frames >= window_overlap_frames + 2 x knot_spacing_frames");
   if (!(min_scale < max_scale))
     HB_THROW("BSplineTrajectoryOptions::min_scale = ", min_scale, ", max_scale = ", max_scale,
              ". Violated constraint: min_scale < max_scale");
@@ -879,6 +926,23 @@ struct BoundedSolve {
   bool converged() const { return active_set_stable && last.termination_type == ceres::CONVERGENCE; }
 };
 
+// The solution of one problem, or of the windows together.
+struct SolvedParameters {
+  SplineControlPoints control;
+  Eigen::VectorXd scales;
+  MarkerPoints offsets;
+  std::vector<bool> frame_has_data;
+  int64_t num_detections = 0;
+  int iterations = 0;
+  int solves = 0;
+  int bounds_held = 0;
+  int windows = 1;
+  int windows_not_converged = 0;
+  bool usable = true;
+  double initial_cost = 0, final_cost = 0;
+  std::string ceres_report;  // the last solve's
+};
+
 // After every accepted step: the active set at the new point
 // (BSplineProblem::UpdatePushedFromLastJacobian). Ceres computed that point's
 // Jacobian before this callback, so an entry that changes sides is held or
@@ -951,23 +1015,22 @@ BoundedSolve SolveWithBounds(const BSplineTrajectoryOptions& options, BSplinePro
 // kFailed and NaN when the solution is unusable) and the summary (seconds
 // not set).
 ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
-                   const UniformCubicBSpline& spline, const BSplineProblem& problem,
-                   const BoundedSolve& solve) {
-  const ceres::Solver::Summary& summary = solve.last;
+                   const UniformCubicBSpline& spline, const KinematicModel& model,
+                   const SolvedParameters& solved) {
   const int T = observations.num_frames();
   ModelFit fit;
-  fit.scales = problem.Scales();
-  fit.offsets = problem.Offsets();
-  fit.coordinates = spline.EvaluateAll(problem.Control(), observations.timestamps_s());
+  fit.scales = solved.scales;
+  fit.offsets = solved.offsets;
+  fit.coordinates = spline.EvaluateAll(solved.control, observations.timestamps_s());
   // Inside the limits, as the control points are (convex hull property); the
   // clamp removes the rounding of the weights' sum.
   for (int i = 0; i < fit.coordinates.cols(); ++i) {
-    const Coordinate& c = problem.model().coordinates()[i];
+    const Coordinate& c = model.coordinates()[i];
     if (c.limited) fit.coordinates.col(i) = fit.coordinates.col(i).cwiseMax(c.lower).cwiseMin(c.upper);
   }
   fit.frame_status.resize(T);
   int valid = 0;
-  const bool usable_solution = summary.IsSolutionUsable() && fit.coordinates.allFinite() &&
+  const bool usable_solution = solved.usable && fit.coordinates.allFinite() &&
                                fit.scales.allFinite() && fit.offsets.allFinite();
   for (int t = 0; t < T; ++t) {
     if (!usable_solution) {
@@ -975,26 +1038,88 @@ ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
       fit.coordinates.row(t).setConstant(std::numeric_limits<double>::quiet_NaN());
       continue;
     }
-    fit.frame_status[t] = problem.frame_has_data()[t] ? PointStatus::kValid : PointStatus::kInterpolated;
-    valid += problem.frame_has_data()[t];
+    fit.frame_status[t] = solved.frame_has_data[t] ? PointStatus::kValid : PointStatus::kInterpolated;
+    valid += solved.frame_has_data[t];
   }
-  fit.summary.iterations = solve.iterations;
-  fit.summary.initial_cost = solve.initial_cost;
-  fit.summary.final_cost = summary.final_cost;
-  fit.summary.converged = solve.converged();
+  fit.summary.iterations = solved.iterations;
+  fit.summary.initial_cost = solved.initial_cost;
+  fit.summary.final_cost = solved.final_cost;
+  fit.summary.converged = solved.windows_not_converged == 0;
   fit.summary.solves = 1;
   fit.summary.solves_not_converged = fit.summary.converged ? 0 : 1;
   fit.frame_converged.assign(T, usable_solution && fit.summary.converged ? 1 : 0);
   fit.observability = init.observability;
+  const std::string windows =
+      solved.windows == 1 ? std::string()
+                          : StrCat("; ", solved.windows, " windows (", solved.windows_not_converged,
+                                   " not converged), the subject fitted in the first");
   fit.summary.message =
       StrCat("bspline: ", spline.num_control_points(), " control points x ", fit.coordinates.cols(),
-             " coordinates, ", problem.num_detections(), " (frame, keypoint) blocks; ", valid,
+             " coordinates, ", solved.num_detections, " (frame, keypoint) blocks; ", valid,
              " valid and ", T - valid, " interpolated frames",
-             usable_solution ? "" : " (solution unusable: every frame failed)", "; ",
-             solve.solves, " solve(s), ", solve.bounds_held, " bounded entries held on their bound",
-             solve.active_set_stable ? "" : " (active set still changing)", "; ceres (last solve): ",
-             summary.BriefReport());
+             usable_solution ? "" : " (solution unusable: every frame failed)", windows, "; ",
+             solved.solves, " solve(s), ", solved.bounds_held, " bounded entries held on their bound",
+             solved.windows_not_converged == 0 ? "" : " (not converged)", "; ceres (last solve): ",
+             solved.ceres_report);
   return fit;
+}
+
+// Builds and solves the problem of one window (the whole trial by default)
+// from the current values, and writes its solution back into `solved`.
+void SolveWindow(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
+                 const UniformCubicBSpline& spline, const ReprojectionObjectiveOptions& objective,
+                 const BSplineTrajectoryOptions& options, const std::vector<int>& held,
+                 const std::vector<int>& held_scales, const SplineWindow& window,
+                 SolvedParameters* solved) {
+  BSplineProblem problem(observations, rig, model, spline, objective, options.compress_residuals,
+                         options.num_threads, window);
+  if (problem.num_detections() == 0) return;
+  problem.SetValues(solved->control, solved->scales, solved->offsets);
+  problem.SetBounds(options.min_scale, options.max_scale);
+  problem.Hold(held, held_scales);
+  problem.HoldWindow();
+  const BoundedSolve solve = SolveWithBounds(options, &problem);
+  const SplineControlPoints control = problem.Control();
+  const int first = window.hold_start ? window.begin + 3 : window.begin;
+  const int end = std::min(window.end, spline.num_control_points());
+  if (end > first) solved->control.middleRows(first, end - first) = control.middleRows(first, end - first);
+  if (!window.hold_subject) {
+    solved->scales = problem.Scales();
+    solved->offsets = problem.Offsets();
+  }
+  for (size_t t = 0; t < problem.frame_has_data().size(); ++t)
+    if (problem.frame_has_data()[t]) solved->frame_has_data[t] = true;
+  solved->num_detections += problem.num_detections();
+  solved->iterations += solve.iterations;
+  solved->solves += solve.solves;
+  solved->bounds_held += solve.bounds_held;
+  solved->windows_not_converged += solve.converged() ? 0 : 1;
+  solved->usable = solved->usable && solve.last.IsSolutionUsable();
+  solved->initial_cost += solve.initial_cost;
+  solved->final_cost += solve.last.final_cost;
+  solved->ceres_report = solve.last.BriefReport();
+}
+
+// The windows of FitBSplineTrajectory (options.window_frames > 0 and a longer
+// trial): consecutive control-point ranges of window_frames / knot spacing
+// (+ 3) control points, each starting 3 + window_overlap_frames / knot
+// spacing control points before the previous one ends.
+std::vector<SplineWindow> Windows(const UniformCubicBSpline& spline, const BSplineTrajectoryOptions& o) {
+  const int n = spline.num_control_points();
+  const int size = static_cast<int>(std::ceil(o.window_frames / o.knot_spacing_frames)) + 3;
+  const int overlap = 3 + static_cast<int>(std::ceil(o.window_overlap_frames / o.knot_spacing_frames));
+  std::vector<SplineWindow> windows;
+  for (int begin = 0;;) {
+    SplineWindow w;
+    w.begin = begin;
+    w.end = std::min(begin + size, n);
+    w.hold_start = !windows.empty();
+    w.hold_subject = !windows.empty();
+    windows.push_back(w);
+    if (w.end >= n) break;
+    begin = w.end - overlap;
+  }
+  return windows;
 }
 
 }  // namespace
@@ -1022,17 +1147,33 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   for (int g : held_scales) scales[g] = 1;
 
   CheckBSplineProblemSize(observations, model, objective, options);
-  BSplineProblem problem(observations, rig, model, spline, objective, options.compress_residuals,
-                         options.num_threads);
-  if (problem.num_detections() == 0)
+  SolvedParameters solved;
+  solved.control = control;
+  solved.scales = scales;
+  solved.offsets = init.offsets;
+  solved.frame_has_data.assign(observations.num_frames(), false);
+  const bool windowed = options.window_frames > 0 && observations.num_frames() > options.window_frames;
+  const std::vector<SplineWindow> windows =
+      windowed ? Windows(spline, options) : std::vector<SplineWindow>{SplineWindow()};
+  solved.windows = static_cast<int>(windows.size());
+  for (const SplineWindow& window : windows)
+    SolveWindow(observations, rig, model, spline, objective, options, held, held_scales, window, &solved);
+  if (solved.num_detections == 0)
     HB_THROW("end_to_end (bspline): no usable detection of a keypoint with a model marker (",
              observations.num_frames(), " frames, ", observations.num_cameras(), " cameras)");
-  problem.SetValues(control, scales, init.offsets);
-  problem.SetBounds(options.min_scale, options.max_scale);
-  problem.Hold(held, held_scales);
-
-  const BoundedSolve solve = SolveWithBounds(options, &problem);
-  ModelFit fit = SolvedFit(observations, init, spline, problem, solve);
+  ModelFit fit = SolvedFit(observations, init, spline, model, solved);
+  if (windowed) {
+    // The costs of the whole trial's objective (the windows' costs overlap).
+    ModelFit initial = fit;
+    initial.coordinates = spline.EvaluateAll(control, observations.timestamps_s());
+    initial.scales = scales;
+    initial.offsets = init.offsets;
+    initial.frame_status.assign(observations.num_frames(), PointStatus::kValid);
+    fit.summary.initial_cost =
+        EvaluateReprojectionObjective(observations, rig, model, initial, objective).total;
+    if (fit.coordinates.allFinite())
+      fit.summary.final_cost = EvaluateReprojectionObjective(observations, rig, model, fit, objective).total;
+  }
   fit.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return fit;

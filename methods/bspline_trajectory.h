@@ -98,11 +98,23 @@ struct BSplineTrajectoryOptions {
   // machine load; > 1 is faster on one big trial but NOT bit-reproducible
   // (Ceres sums per thread in a scheduling-dependent order, docs/architecture.md s.11).
   int num_threads = 1;
+  // Long trials in windows: 0 = the whole trial is one problem; > 0 = a trial
+  // of more frames is fitted in consecutive windows of about this many frames
+  // along the one spline, each starting window_overlap_frames (plus 3 control
+  // points) before the previous one ends, whose first 3 control points it
+  // holds at the previous solution (so the curve stays C2) and refits the
+  // rest; the subject (scales, offsets) is fitted in the first window and
+  // held in the others. Memory is then bounded by the window, time stays
+  // linear. The fit has converged when every window has. The costs in the
+  // summary are the whole trial's objective.
+  double window_frames = 0;
+  double window_overlap_frames = 50;
   // Largest problem the fit builds, in GB of memory, estimated from its
-  // (frame, keypoint) blocks (EstimateBSplineProblemBytes). The fit's memory
-  // grows linearly with the trial (about 0.2 MB per frame of 28 keypoints:
-  // 22 GB for an hour at 30 fps), so a longer trial is refused with an error
-  // before anything is computed. 8 GB: about 20 minutes at 30 fps.
+  // (frame, keypoint) blocks (EstimateBSplineProblemBytes; with windows, a
+  // window's share). The fit's memory grows linearly with the problem (about
+  // 0.2 MB per frame of 28 keypoints: 22 GB for an hour at 30 fps), so a
+  // larger one is refused with an error before anything is computed. 8 GB:
+  // about 20 minutes at 30 fps in one problem.
   double max_memory_gb = 8;
 
   // The field rules plus min_scale < max_scale; throws hb::Error naming the field.

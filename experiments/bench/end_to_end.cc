@@ -16,9 +16,10 @@
 // 2026-12-22 (one Ceres solve whose steps are clipped to the joint limits, max_bound_solves 0,
 // function tolerance 1e-6).
 // BM_EndToEndBSplinePreviousDefaults: the settings before the adaptive threshold.
-// BM_EndToEndGrowth/<frames>/<cameras>: the default fit (from two-stage) on a trial of that
-// many frames, on the flir8 rig (8) or a ring of 4 or 16 cameras with flir8's lens model, to
-// state how time grows with trial length and cameras.
+// BM_EndToEndGrowth/<frames>/<cameras>/<window>: the default fit (from two-stage) on a trial of
+// that many frames, on the flir8 rig (8) or a ring of 4 or 16 cameras with flir8's lens model, to
+// state how time grows with trial length and cameras; window > 0 fits in windows of that many
+// frames (window_frames) and overlap > 0 sets window_overlap_frames.
 // BM_EndToEndMethod: the whole plugin (initialisation included). Counters: mpjpe_mm (true mean 3D
 // marker error of the fit), init_mpjpe_mm (of the two-stage fit), lm_iterations, paper_ratio (267 s
 // / wall seconds of one fit), huber_px.
@@ -204,6 +205,8 @@ void BM_EndToEndGrowth(benchmark::State& state) {
   const GrowthFixture f(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const KinematicModel& model = bench::ShippedModel();
   EndToEndOptions e2e;
+  e2e.bspline.window_frames = static_cast<double>(state.range(2));
+  if (state.range(3) > 0) e2e.bspline.window_overlap_frames = static_cast<double>(state.range(3));
   const ReprojectionObjectiveOptions objective = e2e.ObjectiveFor(f.observations, f.trial.rig, model, f.init);
   ModelFit fit;
   for (auto _ : state) {
@@ -217,13 +220,16 @@ void BM_EndToEndGrowth(benchmark::State& state) {
   state.SetLabel(fit.summary.converged ? "converged" : "not converged");
 }
 BENCHMARK(BM_EndToEndGrowth)
-    ->ArgNames({"frames", "cameras"})
-    ->Args({300, 8})
-    ->Args({900, 8})
-    ->Args({1800, 8})
-    ->Args({3600, 8})
-    ->Args({900, 4})
-    ->Args({900, 16})
+    ->ArgNames({"frames", "cameras", "window", "overlap"})
+    ->Args({300, 8, 0, 0})
+    ->Args({900, 8, 0, 0})
+    ->Args({1800, 8, 0, 0})
+    ->Args({3600, 8, 0, 0})
+    ->Args({900, 4, 0, 0})
+    ->Args({900, 16, 0, 0})
+    ->Args({1800, 8, 900, 0})
+    ->Args({3600, 8, 900, 0})
+    ->Args({1800, 8, 900, 300})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();

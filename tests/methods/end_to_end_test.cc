@@ -27,6 +27,7 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using hb::testing::ErrorOf;
 
 const KinematicModel& Model() { return testing::ShippedArmModel(); }
 
@@ -299,7 +300,54 @@ TEST(FitBSplineTrajectory, InitialFailedFramesAreSkipped) {
   EXPECT_LT(MarkerError(fit, s).second, 1e-3) << fit.summary.message;
 }
 
-using hb::testing::ErrorOf;
+// Windows (window_frames): a 60-frame trial in windows of 30 frames is one
+// spline whose windows continue each other, fitted about as well as in one
+// problem, bit-identical twice, with the subject from the first window.
+TEST(FitBSplineTrajectory, WindowsFitOneCurve) {
+  const Synthetic s = MakeSynthetic(60, 1, true);
+  const ModelFit init = PerturbedInit(s, 0.01);
+  BSplineTrajectoryOptions whole_options;
+  whole_options.max_iterations = 100;
+  const ModelFit whole = Fit(s, init, whole_options);
+  BSplineTrajectoryOptions options = whole_options;
+  options.window_frames = 30;
+  options.window_overlap_frames = 10;
+  const ModelFit windows = Fit(s, init, options);
+  EXPECT_THAT(windows.summary.message, HasSubstr("windows (0 not converged)"));
+  EXPECT_TRUE(windows.summary.converged) << windows.summary.message;
+  for (int t = 0; t < 60; ++t) EXPECT_EQ(windows.frame_status[t], PointStatus::kValid) << t;
+  // 1 px noise: about a millimetre, in windows as in one problem.
+  EXPECT_LT(MarkerError(windows, s).first, 2e-3) << windows.summary.message;
+  EXPECT_LT(MarkerError(windows, s).first, 1.5 * MarkerError(whole, s).first);
+  // The curve is continuous over the window joins: no jump between frames
+  // larger than the motion's own (the truth's largest frame-to-frame change).
+  const double truth_step = (s.coordinates.bottomRows(59) - s.coordinates.topRows(59)).cwiseAbs().maxCoeff();
+  const double fit_step =
+      (windows.coordinates.bottomRows(59) - windows.coordinates.topRows(59)).cwiseAbs().maxCoeff();
+  EXPECT_LT(fit_step, 1.5 * truth_step + 0.01);
+  // The costs are the whole trial's objective.
+  EXPECT_NEAR(windows.summary.final_cost,
+              EvaluateReprojectionObjective(s.observations, s.rig, Model(), windows, {}).total,
+              1e-12 * windows.summary.final_cost);
+  const ModelFit again = Fit(s, init, options);
+  EXPECT_EQ(std::memcmp(windows.coordinates.data(), again.coordinates.data(),
+                        windows.coordinates.size() * sizeof(double)),
+            0);
+  // A trial no longer than a window is one problem.
+  options.window_frames = 60;
+  EXPECT_THAT(Fit(s, init, options).summary.message, Not(HasSubstr("windows")));
+  // The bound applies to a window: over it as one problem, within it in windows.
+  options = whole_options;
+  options.max_memory_gb = 0.8 * 60 * 28 * kBSplineBytesPerBlock / 1e9;
+  EXPECT_THAT(ErrorOf([&] { Fit(s, init, options); }), HasSubstr("window_frames"));
+  options.window_frames = 20;
+  options.window_overlap_frames = 10;
+  EXPECT_NO_THROW(Fit(s, init, options));
+  // Windows too short for their overlap.
+  options.window_frames = 12;
+  EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("window_overlap_frames"));
+}
+
 
 TEST(FitBSplineTrajectory, BadInput) {
   const Synthetic s = MakeSynthetic(6, 0, false);
@@ -425,6 +473,7 @@ TEST(EndToEndMethod, SharesItsTwoStageInitialisationWithTheTwoStageMethod) {
   TwoStageMethod(TwoStageOptions()).Reconstruct(held_out);
   EXPECT_EQ(cache.computed, 2);
 }
+
 
 // The memory bound: the estimate counts the (frame, keypoint) blocks with a
 // usable detection, and a problem over max_memory_gb is refused, by the fit
