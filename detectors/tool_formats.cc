@@ -86,10 +86,29 @@ ToolCameraFile ReadSleapAnalysisFile(const std::string& path, bool clip_scores) 
     HB_THROW(path, ": dataset 'tracks' has shape ", ShapeText(dims),
              ", expected (tracks, 2, nodes, frames) as SLEAP writes it");
   // SLEAP's default (transposed for MATLAB) is (tracks, 2, nodes, frames).
-  const bool transposed = dims[1] == 2 && dims[2] == N;
-  if (!transposed && !(dims[2] == 2 && dims[1] == N))
+  bool transposed = dims[1] == 2 && dims[2] == N;
+  const bool untransposed_fits = dims[2] == 2 && dims[1] == N;
+  if (!transposed && !untransposed_fits)
     HB_THROW(path, ": dataset 'tracks' has shape ", ShapeText(dims), ", expected (tracks, 2, ", N,
              ", frames) or (frames, ", N, ", 2, tracks) for the ", N, " node_names");
+  if (transposed && untransposed_fits) {
+    // 2 nodes: (a, 2, 2, b) is both layouts. SLEAP's track_names (one per
+    // track) tells them apart when a != b; else SLEAP's own layout, noted.
+    std::vector<std::string> track_names;
+    if (H5Lexists(file.get(), "track_names", H5P_DEFAULT) > 0)
+      track_names = ReadStringDataset(file.get(), "track_names", path);
+    const hsize_t n = track_names.size();
+    if (n == dims[3] && n != dims[0]) {
+      transposed = false;
+    } else if (!(n == dims[0] && n != dims[3])) {
+      out.notes.push_back(StrCat(
+          path, ": dataset 'tracks' has shape ", ShapeText(dims), ": with 2 node_names, SLEAP's layout (",
+          dims[0], " tracks, 2, 2 nodes, ", dims[3], " frames) and the untransposed one (", dims[0],
+          " frames, 2 nodes, 2, ", dims[3], " tracks) cannot be told apart",
+          track_names.empty() ? " (no track_names)" : " (track_names does not decide)",
+          "; read as SLEAP writes it"));
+    }
+  }
   const hsize_t K = transposed ? dims[0] : dims[3], T = transposed ? dims[3] : dims[0];
   const auto xy = [&](hsize_t k, hsize_t a, hsize_t n, hsize_t t) {
     return transposed ? tracks[((k * 2 + a) * N + n) * T + t] : tracks[((t * N + n) * 2 + a) * K + k];

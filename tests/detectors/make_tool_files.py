@@ -119,7 +119,8 @@ def write_dlc(stem, frames, multi):
 def bad_files(out, frames):
     """One defect each: tracks for 5 nodes with 6 node_names, no track_occupancy,
     an occupancy of the wrong shape, a point score of 1.5, and a DataFrame in
-    pandas' "fixed" format (DeepLabCut writes "table")."""
+    pandas' "fixed" format (DeepLabCut writes "table"); and 2-node files written
+    untransposed, with and without the track_names that tell the layouts apart."""
     bad = os.path.join(out, "bad")
     os.makedirs(bad, exist_ok=True)
     good = os.path.join(bad, "good.h5")
@@ -150,6 +151,19 @@ def bad_files(out, frames):
         del f["point_scores"]
         f.create_dataset("point_scores", data=data)
 
+    def two_nodes(name, with_track_names):
+        # Untransposed (frames, nodes, 2, tracks) with the first 2 nodes: 4 frames
+        # and 2 tracks, a shape that also reads as SLEAP's transposed layout.
+        with h5py.File(good, "r") as src, h5py.File(os.path.join(bad, name), "w") as dst:
+            dst.create_dataset("tracks", data=np.transpose(src["tracks"][()])[:, :2, :, :])
+            dst.create_dataset("track_occupancy", data=np.transpose(src["track_occupancy"][()]))
+            dst.create_dataset("point_scores", data=np.transpose(src["point_scores"][()])[:, :2, :])
+            dst.create_dataset("node_names", data=src["node_names"][()][:2])
+            if with_track_names:
+                dst.create_dataset("track_names", data=src["track_names"][()])
+
+    two_nodes("sleap_two_nodes_untransposed.h5", True)
+    two_nodes("sleap_two_nodes_ambiguous.h5", False)
     variant("sleap_five_nodes.h5", five_nodes)
     variant("sleap_no_occupancy.h5", no_occupancy)
     variant("sleap_occupancy_shape.h5", occupancy_shape)

@@ -153,6 +153,32 @@ TEST_F(ToolFiles, TheReadersReportTheFilesContents) {
   }
 }
 
+// With 2 nodes, (a, 2, 2, b) fits both layouts: track_names decides (2
+// tracks, so the file is untransposed: 4 frames), and without it the file is
+// read as SLEAP writes it, with a note.
+TEST_F(ToolFiles, SleapTwoNodeFilesAreReadByTrackNamesOrNoted) {
+  const ToolCameraFile good = ReadSleapAnalysisFile(File("bad/good.h5"), true);
+  const ToolCameraFile two = ReadSleapAnalysisFile(File("bad/sleap_two_nodes_untransposed.h5"), true);
+  EXPECT_TRUE(two.notes.empty()) << Join(two.notes, "\n");
+  ASSERT_EQ(two.ids.size(), good.ids.size());
+  ASSERT_EQ(two.keypoints.size(), 2u);
+  for (size_t t = 0; t < good.ids.size(); ++t) {
+    ASSERT_EQ(two.persons[t].size(), good.persons[t].size()) << t;
+    for (size_t k = 0; k < good.persons[t].size(); ++k)
+      for (size_t j = 0; j < 2; ++j) {
+        const Detection2D& a = two.persons[t][k][j];
+        const Detection2D& b = good.persons[t][k][j];
+        EXPECT_TRUE((std::isnan(a.u) && std::isnan(b.u)) || a.u == b.u) << t << " " << k << " " << j;
+        EXPECT_EQ(a.confidence, b.confidence);
+      }
+  }
+  const ToolCameraFile ambiguous = ReadSleapAnalysisFile(File("bad/sleap_two_nodes_ambiguous.h5"), true);
+  EXPECT_EQ(ambiguous.ids.size(), 2u);  // SLEAP's layout: 4 tracks over 2 frames
+  EXPECT_THAT(Join(ambiguous.notes, "\n"),
+              AllOf(HasSubstr("sleap_two_nodes_ambiguous.h5"), HasSubstr("cannot be told apart"),
+                    HasSubstr("no track_names"), HasSubstr("read as SLEAP writes it")));
+}
+
 TEST_F(ToolFiles, FilesThatAreNotTheFormatAreClearErrors) {
   EXPECT_THAT(ErrorOf([] { ReadSleapAnalysisFile(File("bad/sleap_five_nodes.h5"), true); }),
               AllOf(HasSubstr("sleap_five_nodes.h5"), HasSubstr("'tracks' has shape 2x2x5x4"),
