@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/camera.h"
@@ -99,6 +100,31 @@ class IntermediateCache {
       const std::string& key, const std::function<std::shared_ptr<const void>()>& compute) = 0;
 };
 
+// Where a long computation inside a method (an iterative fit) says how far
+// it is, for the person waiting: the runner shows it under its progress bar
+// on a terminal (experiments/runner.cc, docs/running.md "Progress"). Progress
+// must never change a result, and no result records it: a fit calls
+// ReportProgress and carries on. Called from the task's own thread, once per
+// iteration at most, so an implementation must be cheap.
+class ProgressSink {
+ public:
+  virtual ~ProgressSink() = default;
+  // `stage` names what runs ("two_stage: IK", "mlp: AdamW"); `iteration`
+  // (0 = the starting point) never decreases within a stage;
+  // `max_iterations` is its limit (0 = unknown); `cost` the stage's current
+  // objective (NaN: none).
+  // From a Ceres solve: a ceres::IterationCallback that passes
+  // IterationSummary::iteration and ::cost (methods/solver_progress.h).
+  virtual void Report(std::string_view stage, int iteration, int max_iterations,
+                      double cost) = 0;
+};
+
+// sink->Report(...) when there is a sink.
+inline void ReportProgress(ProgressSink* sink, std::string_view stage, int iteration,
+                           int max_iterations, double cost) {
+  if (sink) sink->Report(stage, iteration, max_iterations, cost);
+}
+
 struct MethodInput {
   const Observations2D* observations = nullptr;
   const Rig* rig = nullptr;
@@ -106,6 +132,8 @@ struct MethodInput {
   uint64_t seed = 0;
   // Optional (nullptr: compute everything); see CachedIntermediate.
   IntermediateCache* intermediates = nullptr;
+  // Optional (nullptr: nobody is told); see ProgressSink.
+  ProgressSink* progress = nullptr;
 };
 
 // compute() through the input's cache under `key` when it has one that

@@ -15,6 +15,7 @@
 #include <memory>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "core/data.h"
 #include "experiments/experiment.h"
@@ -36,7 +37,9 @@ struct RunOptions {
   int shard_k = 1;                        // run shard k of n (1-based)
   int shard_n = 1;
   bool merge = true;     // write OUT/results.h5 at the end (shard_n == 1 only)
-  bool progress = true;  // progress bar on a terminal, plain lines otherwise
+  // Progress bar on a terminal, with the running tasks' own progress
+  // (ProgressSink, core/plugins.h) under it; plain lines otherwise.
+  bool progress = true;
 };
 
 struct RunSummary {
@@ -48,7 +51,43 @@ struct RunSummary {
   std::string combined_path;  // "" when not merged
 };
 
-// Runs the experiment's tasks (of the shard). Throws hb::Error when the
+// The expected cost of a task in seconds of one core of the 2-core build
+// machine, from its method (plugin and the options that set its work: the
+// end_to_end trajectory, the mlp iterations and network widths), the trial's
+// frames (data.duration_s x data.fps_hz; 300 for recordings, whose length is
+// known only once read), cameras (flir8: 8, ring: data.num_cameras, a rig
+// file: 8) and keypoints (arm_hand_28: 28, another set: 28), and the
+// held-out-camera metrics (one more reconstruction per camera). A
+// simple model calibrated on the per-method costs of docs/performance.md
+// (docs/running.md "Order and progress"); it orders the tasks (longest
+// first) and weights the remaining-time estimate, never a result.
+double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task);
+
+// The remaining wall time of a run of tasks with expected costs (any
+// positive unit, e.g. ExpectedTaskCost), `jobs` at a time: the seconds per
+// unit of cost the finished tasks took (their wall seconds over their
+// costs) times the cost still to do (tasks not started, and what each
+// running task should still need), shared by the jobs, and never less than
+// the longest of those alone. Times are seconds on any one clock.
+class RemainingTimeEstimate {
+ public:
+  RemainingTimeEstimate(std::vector<double> costs, int jobs);
+  void Start(size_t task, double at_s);
+  void Finish(size_t task, double at_s);
+  // Seconds left at now_s; negative (unknown) until a task has finished.
+  double Remaining(double now_s) const;
+
+ private:
+  std::vector<double> costs_;
+  std::vector<double> started_at_;  // NaN: not started
+  std::vector<bool> finished_;
+  int jobs_;
+  double done_cost_ = 0, done_seconds_ = 0;
+  int done_ = 0;
+};
+
+// Runs the experiment's tasks (of the shard), the longest first
+// (ExpectedTaskCost; ties in the experiment's order). Throws hb::Error when the
 // output directory cannot be created or written.
 RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
                          const TrialSource& trials, const ModelSource& models,

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "methods/solver_progress.h"
 
 namespace hb {
 
@@ -316,7 +317,9 @@ SolveOutcome SolveIk(const KinematicModel& model, const Eigen::VectorXd& scales,
   SetCoordinateBounds(model, &problem, q.data());
   HoldEntries(&problem, q.data(), model.num_coordinates(), held);
   ceres::Solver::Options options = SolverOptions(limits);
-  options.linear_solver_type = ceres::DENSE_QR;
+  options.linear_solver_type = limits.linear_solver == IkLinearSolver::kDenseQr
+                                   ? ceres::DENSE_QR
+                                   : ceres::DENSE_NORMAL_CHOLESKY;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   out = Outcome(summary, q.allFinite());
@@ -386,6 +389,8 @@ SolveOutcome FitScaling(const KinematicModel& model, const std::vector<MarkerTar
   ceres::Solver::Options options = SolverOptions(settings.limits);
   options.linear_solver_type = ceres::DENSE_SCHUR;
   options.linear_solver_ordering.reset(ordering);
+  SolverProgress progress(settings.progress, "two_stage: scaling", settings.limits.max_iterations);
+  progress.AddTo(&options);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   bool finite = true;

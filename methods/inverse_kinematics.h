@@ -25,6 +25,8 @@ class Problem;
 
 namespace hb {
 
+class ProgressSink;  // core/plugins.h
+
 // The 3D targets of one frame, one per model marker.
 struct MarkerTargets {
   MarkerPoints points;      // [M x 3] world, m; ignored where weight == 0
@@ -33,12 +35,27 @@ struct MarkerTargets {
   int NumActive() const;
 };
 
+// How SolveIk solves the linear system of each Levenberg-Marquardt step
+// (FitScaling always uses DENSE_SCHUR).
+enum class IkLinearSolver {
+  // Ceres DENSE_NORMAL_CHOLESKY: Cholesky of the Q x Q normal equations
+  // J^T J + D. The IK problems are small and well scaled (metres and radians),
+  // so the squared condition number costs nothing measurable
+  // (docs/performance.md "Two-stage"), and it is several times cheaper than
+  // a QR of the 3K x Q Jacobian.
+  kDenseNormalCholesky,
+  // Ceres DENSE_QR: Householder QR of the Jacobian (the default before
+  // 2026-12-22; kept as the benchmark's reference).
+  kDenseQr,
+};
+
 // Stopping rules of the Ceres Levenberg-Marquardt solves.
 struct SolveLimits {
   int max_iterations = 50;
   double function_tolerance = 1e-10;   // relative cost decrease
   double parameter_tolerance = 1e-10;  // relative step
   double gradient_tolerance = 1e-14;   // max-norm of the projected gradient
+  IkLinearSolver linear_solver = IkLinearSolver::kDenseNormalCholesky;  // SolveIk only
 };
 
 // Outcome of one solve.
@@ -119,6 +136,9 @@ struct ScalingSettings {
   // starting values (methods/observability.h).
   std::vector<int> held_coordinates;
   std::vector<int> held_scales;
+  // Told every Levenberg-Marquardt iteration (stage "two_stage: scaling");
+  // nullable; does not change the solve.
+  ProgressSink* progress = nullptr;
 };
 
 // Fits scales [G], marker offsets [M x 3] (body frames) and one coordinate

@@ -523,6 +523,7 @@ double MlpTrajectoryProblem::Optimize(bool pretrain, int iterations) {
   for (int k = 0; k < iterations; ++k) {
     const double loss = pretrain ? PretrainLoss(&gradient) : Objective(&gradient);
     if (k == 0) first = loss;
+    ReportProgress(progress_, pretrain ? "mlp: pretraining" : "mlp: AdamW", k, iterations, loss);
     if (!std::isfinite(loss) || !gradient.allFinite())
       HB_THROW("MLP trajectory: ", pretrain ? "pretraining loss" : "objective",
                " became non-finite at iteration ", k, " (learning rate too high?)");
@@ -537,9 +538,11 @@ double MlpTrajectoryProblem::Optimize(bool pretrain, int iterations) {
 ModelFit FitMlpTrajectory(const Observations2D& observations, const Rig& rig,
                           const KinematicModel& model, const ModelFit& init,
                           const ReprojectionObjectiveOptions& objective,
-                          const MlpTrajectoryOptions& options, uint64_t seed) {
+                          const MlpTrajectoryOptions& options, uint64_t seed,
+                          ProgressSink* progress) {
   const auto start = std::chrono::steady_clock::now();
   MlpTrajectoryProblem problem(observations, rig, model, init, objective, options, seed);
+  problem.set_progress(progress);
   const double pretrain_initial = problem.Optimize(true, options.pretrain_iterations);
   const double pretrain_final = problem.PretrainLoss(nullptr);
   const double initial = problem.Objective(nullptr);

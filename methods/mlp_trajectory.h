@@ -30,6 +30,7 @@
 #include "core/data.h"
 #include "core/kinematics.h"
 #include "core/options.h"
+#include "core/plugins.h"
 #include "methods/model_fit.h"
 #include "methods/reprojection_objective.h"
 
@@ -84,11 +85,14 @@ struct MlpTrajectoryOptions {
 // core/random.h Rng seeded by `seed`), single-threaded. Throws hb::Error for
 // bad options, sizes of `init` that do not match the model or the
 // observations, an `init` without a usable frame, observations whose cameras
-// do not match the rig, or fewer than two frames.
+// do not match the rig, or fewer than two frames. `progress` (nullable) is
+// told every iteration of the stages "mlp: pretraining" (the loss) and "mlp:
+// AdamW" (the objective); it does not change the fit.
 ModelFit FitMlpTrajectory(const Observations2D& observations, const Rig& rig,
                           const KinematicModel& model, const ModelFit& init,
                           const ReprojectionObjectiveOptions& objective,
-                          const MlpTrajectoryOptions& options, uint64_t seed);
+                          const MlpTrajectoryOptions& options, uint64_t seed,
+                          ProgressSink* progress = nullptr);
 
 // ---- Building blocks, exposed for tests and benchmarks ----
 
@@ -196,8 +200,11 @@ class MlpTrajectoryProblem {
 
   // Runs `iterations` AdamW steps on PretrainLoss (pretrain) or Objective,
   // from fresh moments, with the exponential schedule. Returns the loss
-  // before the first step.
+  // before the first step. Tells the progress sink (set_progress) the loss
+  // at every step: iteration k of `iterations` is the loss after k steps.
   double Optimize(bool pretrain, int iterations);
+  // Where Optimize reports (nullable, the default); never changes a number.
+  void set_progress(ProgressSink* progress) { progress_ = progress; }
 
  private:
   // Network outputs -> coordinates [Q x T] and dq/dy [Q x T].
@@ -229,6 +236,7 @@ class MlpTrajectoryProblem {
   Eigen::VectorXd target_unit_;  // [Q] 1 rad or 0.1 m
   KinematicsResult kinematics_;
   double normalisation_ = 0;     // 1 / (T J C)
+  ProgressSink* progress_ = nullptr;
 };
 
 }  // namespace hb

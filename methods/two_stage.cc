@@ -50,6 +50,9 @@ const OptionFields<TwoStageOptions>& TwoStageOptions::Fields() {
                 "Ceres relative cost-decrease tolerance of every solve", Rule::Positive())
            .Add("parameter_tolerance", &O::parameter_tolerance, "",
                 "Ceres relative step tolerance of every solve", Rule::Positive())
+           .Add("ik_linear_solver", &O::ik_linear_solver, "",
+                "linear solver of each IK step (dense_qr: the previous default, slower)",
+                Rule::OneOf({"dense_normal_cholesky", "dense_qr"}))
            .Add("first_frame_restarts", &O::first_frame_restarts, "",
                 "extra initial guesses for the first fitted frame (best cost wins)",
                 Rule::Range(0, 16))
@@ -208,7 +211,7 @@ struct StaticScaling {
 StaticScaling ScaleOnStaticFrames(const KinematicModel& model, const MarkerTracks& tracks,
                                   const Observability& gauge, const std::vector<int>& held,
                                   const SolveLimits& ik_limits, const TwoStageOptions& options,
-                                  ModelFit* fit, int* iterations) {
+                                  ProgressSink* progress, ModelFit* fit, int* iterations) {
   StaticScaling out;
   out.statics = SelectStaticFrames(tracks.tracks, tracks.usable, options.min_markers,
                                    options.num_static_frames, options.static_frame_spacing);
@@ -219,10 +222,14 @@ StaticScaling ScaleOnStaticFrames(const KinematicModel& model, const MarkerTrack
   std::vector<MarkerTargets> static_targets;
   for (int t : out.statics) {
     Eigen::VectorXd q;
-    SolveFromGuesses(model, fit->scales, fit->offsets, tracks.targets[t], ik_limits,
-                     InitialGuesses(model, fit->scales, fit->offsets, tracks.targets[t],
-                                    options.first_frame_restarts, held),
-                     held, &q, iterations);
+    const SolveOutcome o =
+        SolveFromGuesses(model, fit->scales, fit->offsets, tracks.targets[t], ik_limits,
+                         InitialGuesses(model, fit->scales, fit->offsets, tracks.targets[t],
+                                        options.first_frame_restarts, held),
+                         held, &q, iterations);
+    ReportProgress(progress, "two_stage: static frames", static_cast<int>(out.static_poses.size()) + 1,
+                   static_cast<int>(out.statics.size()),
+                   o.usable ? o.final_cost : std::numeric_limits<double>::quiet_NaN());
     if (q.size() == 0) q = model.NeutralCoordinates();
     static_targets.push_back(tracks.targets[t]);
     out.static_poses.push_back(q);
@@ -236,6 +243,7 @@ StaticScaling ScaleOnStaticFrames(const KinematicModel& model, const MarkerTrack
   scaling.limits.max_iterations = options.scaling_max_iterations;
   scaling.held_coordinates = held;
   scaling.held_scales = gauge.UnobservedScales();
+  scaling.progress = progress;
   out.scaled = FitScaling(model, static_targets, scaling, &fit->scales, &fit->offsets, &out.static_poses);
   *iterations += out.scaled.iterations;
   if (!out.scaled.usable)
@@ -259,13 +267,15 @@ struct IkTotals {
 // frames and adds the iterations to *iterations.
 IkTotals SweepIk(const KinematicModel& model, const MarkerTracks& tracks,
                  const StaticScaling& scaling, const std::vector<int>& held,
-                 const SolveLimits& ik_limits, const TwoStageOptions& options, ModelFit* fit,
-                 int* iterations) {
+                 const SolveLimits& ik_limits, const TwoStageOptions& options,
+                 ProgressSink* progress, ModelFit* fit, int* iterations) {
   const int T = tracks.tracks.num_frames();
   IkTotals totals;
+  int visited = 0;  // frames of both sweeps so far (for the progress sink)
   auto sweep = [&](int from, int to, int step, Eigen::VectorXd warm) {
     bool previous_fitted = true;
     for (int t = from; t != to; t += step) {
+      ++visited;
       if (!tracks.enough[t]) {
         previous_fitted = false;
         continue;
@@ -279,6 +289,8 @@ IkTotals SweepIk(const KinematicModel& model, const MarkerTracks& tracks,
       Eigen::VectorXd q;
       const SolveOutcome o = SolveFromGuesses(model, fit->scales, fit->offsets, tracks.targets[t],
                                               ik_limits, guesses, held, &q, iterations);
+      ReportProgress(progress, "two_stage: IK", visited, T,
+                     o.usable ? o.final_cost : std::numeric_limits<double>::quiet_NaN());
       if (!o.usable) {
         previous_fitted = false;
         continue;
@@ -356,7 +368,7 @@ double MarkerResidualSigma(const KinematicModel& model, const ModelFit& fit,
 }  // namespace
 
 ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
-                     const TwoStageOptions& options) {
+                     const TwoStageOptions& options, ProgressSink* progress) {
   CheckCombined(options);
   const auto start = std::chrono::steady_clock::now();
   MethodInput input;
@@ -405,11 +417,16 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
   ik_limits.max_iterations = options.ik_max_iterations;
   ik_limits.function_tolerance = options.function_tolerance;
   ik_limits.parameter_tolerance = options.parameter_tolerance;
+  ik_limits.linear_solver = options.ik_linear_solver == "dense_qr"
+                                ? IkLinearSolver::kDenseQr
+                                : IkLinearSolver::kDenseNormalCholesky;
   const StaticScaling scaling =
-      ScaleOnStaticFrames(model, tracks, gauge, held, ik_limits, options, &fit, &iterations);
+      ScaleOnStaticFrames(model, tracks, gauge, held, ik_limits, options, progress, &fit,
+                          &iterations);
 
   // 4. Per-frame IK, then the unfitted frames.
-  const IkTotals ik = SweepIk(model, tracks, scaling, held, ik_limits, options, &fit, &iterations);
+  const IkTotals ik =
+      SweepIk(model, tracks, scaling, held, ik_limits, options, progress, &fit, &iterations);
   const bool converged = scaling.scaled.converged && ik.not_converged == 0;
   const int interpolated = InterpolateUnfittedFrames(options.max_gap_frames, &fit);
   int valid = 0, failed = 0;
@@ -451,7 +468,9 @@ std::shared_ptr<const ModelFit> CachedTwoStageFit(const MethodInput& input,
     HB_THROW("two_stage: needs observations, a camera rig and a kinematic model");
   return CachedIntermediate<ModelFit>(
       input, "two_stage_fit\n" + TwoStageOptions::Fields().Dump(options).ToYaml(),
-      [&] { return FitTwoStage(*input.observations, *input.rig, *input.model, options); });
+      [&] {
+        return FitTwoStage(*input.observations, *input.rig, *input.model, options, input.progress);
+      });
 }
 
 Reconstruction TwoStageMethod::Reconstruct(const MethodInput& input) const {

@@ -86,10 +86,17 @@ struct TwoStageOptions {
   int min_markers = 4;
   // Levenberg-Marquardt iteration limit per frame.
   int ik_max_iterations = 50;
-  // Ceres function tolerance (relative cost decrease) of every solve.
-  double function_tolerance = 1e-10;
-  // Ceres parameter tolerance (relative step) of every solve.
-  double parameter_tolerance = 1e-10;
+  // Ceres function tolerance (relative cost decrease) of every solve (1e-10
+  // before 2026-12-22: the same accuracy at ~1.5x the iterations,
+  // docs/performance.md "Two-stage").
+  double function_tolerance = 1e-6;
+  // Ceres parameter tolerance (relative step) of every solve (1e-10 before
+  // 2026-12-22).
+  double parameter_tolerance = 1e-6;
+  // Linear solver of each IK step: dense_normal_cholesky (Cholesky of the
+  // normal equations, the faster) or dense_qr (QR of the Jacobian, the
+  // default before 2026-12-22). The scaling solve uses DENSE_SCHUR either way.
+  std::string ik_linear_solver = "dense_normal_cholesky";
   // Extra initial guesses for the first fitted frame (forearm rotation and
   // shoulder axial rotation flipped: the local minima of the arm's
   // rotations); the best final cost wins. 0 = the neutral pose only.
@@ -112,10 +119,15 @@ struct TwoStageOptions {
 // input: fewer than two cameras, a camera count that differs between rig and
 // observations, observations that fail Observations2D::Validate, no keypoint
 // that matches a model marker, or no frame with enough markers to scale on.
+// `progress` (nullable) is told the stages "two_stage: static frames" (IK
+// solves on the static frames), "two_stage: scaling" (its LM iterations) and
+// "two_stage: IK" (frames fitted of all, with the frame's final cost); it
+// does not change the fit.
 ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
-                     const TwoStageOptions& options);
+                     const TwoStageOptions& options, ProgressSink* progress = nullptr);
 
-// FitTwoStage(*input.observations, *input.rig, *input.model, options)
+// FitTwoStage(*input.observations, *input.rig, *input.model, options,
+// input.progress)
 // through the input's intermediate cache (core/plugins.h), keyed by the
 // effective options: the two_stage method and end_to_end's initialisation
 // of one trial and detector share one fit when their options agree

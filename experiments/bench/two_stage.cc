@@ -6,16 +6,21 @@
 //
 //   build/bench/bench_two_stage
 //
-// BM_TwoStage/0: exact projections of the ground truth (every camera, every
-// keypoint, confidence 0.9). BM_TwoStage/1: the rtm_hand5 error model
-// (heavy tails, outliers, swaps, dropouts, occlusion). Counters: mpjpe_mm
-// (true mean 3D marker error over frames that are not failed), scale_error_pct
-// (mean |s - s_true| / s_true), ms_per_frame (CPU), valid_frames.
+// BM_TwoStage/detected:0: exact projections of the ground truth (every
+// camera, every keypoint, confidence 0.9); detected:1: the rtm_hand5 error
+// model (heavy tails, outliers, swaps, dropouts, occlusion). settings:0 the
+// defaults, settings:1 the reference (the defaults before 2026-12-22),
+// settings:2 and 3 one of the two changes each (Settings below). Counters:
+// mpjpe_mm (true mean 3D marker error over frames that are not failed),
+// scale_error_pct (mean |s - s_true| / s_true), ms_per_frame (CPU),
+// valid_frames, lm_iterations (summed over every solve), not_converged
+// (solves stopped by their iteration limit).
 
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <ctime>
+#include <string>
 
 #include "core/random.h"
 #include "experiments/bench/bench_fixture.h"
@@ -45,14 +50,39 @@ const Fixture& F() {
   return *f;
 }
 
+// The settings of a row: 0 the defaults (IK by DENSE_NORMAL_CHOLESKY,
+// tolerances 1e-6); 1 the reference, the defaults before 2026-12-22 (IK by
+// DENSE_QR, tolerances 1e-10); 2 and 3 one change each (the reference's
+// tolerances with the new solver, the new tolerances with DENSE_QR), to
+// tell the two gains apart.
+TwoStageOptions Settings(int settings) {
+  TwoStageOptions o;
+  if (settings == 1 || settings == 2) {
+    o.function_tolerance = 1e-10;
+    o.parameter_tolerance = 1e-10;
+  }
+  if (settings == 1 || settings == 3) o.ik_linear_solver = "dense_qr";
+  return o;
+}
+
+const char* SettingsLabel(int settings) {
+  switch (settings) {
+    case 0: return "defaults";
+    case 1: return "reference: dense_qr, tolerances 1e-10";
+    case 2: return "dense_normal_cholesky, tolerances 1e-10";
+    default: return "dense_qr, default tolerances";
+  }
+}
+
 void BM_TwoStage(benchmark::State& state) {
   const Fixture& f = F();
   const Observations2D& obs = state.range(0) ? f.detected : f.exact;
+  const TwoStageOptions options = Settings(static_cast<int>(state.range(1)));
   ModelFit fit;
   double cpu_s = 0;
   for (auto _ : state) {
     const std::clock_t start = std::clock();
-    fit = FitTwoStage(obs, f.trial.rig, bench::ShippedModel(), TwoStageOptions());
+    fit = FitTwoStage(obs, f.trial.rig, bench::ShippedModel(), options);
     cpu_s += static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
     benchmark::DoNotOptimize(fit.coordinates.data());
   }
@@ -63,9 +93,15 @@ void BM_TwoStage(benchmark::State& state) {
   state.counters["ms_per_frame"] =
       1e3 * cpu_s / (static_cast<double>(state.iterations()) * obs.num_frames());
   state.counters["valid_frames"] = valid;
-  state.SetLabel(state.range(0) ? "rtm_hand5, 300 frames" : "exact, 300 frames");
+  state.counters["lm_iterations"] = fit.summary.iterations;
+  state.counters["not_converged"] = fit.summary.solves_not_converged;
+  state.SetLabel(std::string(state.range(0) ? "rtm_hand5" : "exact") + ", 300 frames, " +
+                 SettingsLabel(static_cast<int>(state.range(1))));
 }
-BENCHMARK(BM_TwoStage)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TwoStage)
+    ->ArgNames({"detected", "settings"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace hb

@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstring>
+#include <map>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "experiments/run_commands.h"
@@ -202,6 +206,139 @@ TEST(Runner, SameSeedSameNumbersForAnyNumberOfJobs) {
   const std::string a = NumericContent(dir.File("j1/results.h5"));
   EXPECT_GT(a.size(), 1000u);
   EXPECT_EQ(a, NumericContent(dir.File("j3/results.h5")));
+}
+
+// The remaining-time estimate weights tasks by their expected cost: after a
+// task of cost 4 took 4 s, what is left (2 + 1 + 1) takes 4 s, where a count
+// of tasks would say 12 s; jobs share the work, running tasks count what
+// they should still need, and nothing is known before a task finished.
+TEST(RemainingTimeEstimate, WeightsTasksByTheirExpectedCost) {
+  RemainingTimeEstimate one({4, 2, 1, 1}, 1);
+  one.Start(0, 0);
+  EXPECT_LT(one.Remaining(1), 0);
+  one.Finish(0, 4);
+  EXPECT_DOUBLE_EQ(one.Remaining(4), 4);
+  one.Start(1, 4);
+  EXPECT_DOUBLE_EQ(one.Remaining(5), 3);   // 1 s of task 1 left, then 1 + 1
+  EXPECT_DOUBLE_EQ(one.Remaining(7), 2);   // task 1 overdue: counts 0
+  one.Finish(1, 8);                        // 4 + 4 s for cost 4 + 2
+  EXPECT_DOUBLE_EQ(one.Remaining(8), 2 * 8.0 / 6);
+  // Two jobs: the work is shared, but never below the longest task left.
+  RemainingTimeEstimate two({4, 4, 1, 1}, 2);
+  two.Start(0, 0);
+  two.Start(1, 0);
+  two.Finish(0, 4);
+  EXPECT_DOUBLE_EQ(two.Remaining(4), 1);  // (0 + 1 + 1) / 2
+  RemainingTimeEstimate tail({1, 10}, 2);
+  tail.Start(0, 0);
+  tail.Finish(0, 1);
+  EXPECT_DOUBLE_EQ(tail.Remaining(1), 10);  // one task of 10 s left: 10, not 5
+}
+
+// The cost model (docs/running.md "Order and progress"): linear in frames,
+// growing with cameras, and in the order of the measured per-method costs.
+TEST(ExpectedTaskCost, OrdersMethodsAndGrowsWithTheTrial) {
+  const ExperimentSpec spec = Spec(
+      "name: cost_test\n"
+      "seed: 1\n"
+      "data: {subjects: 1, tasks: [A], duration_s: 10, rig: ring, num_cameras: 8}\n"
+      "detectors:\n"
+      "  - {name: good, plugin: synthetic_error, preset: rtm_hand5}\n"
+      "methods:\n"
+      "  - {name: dlt, plugin: dlt}\n"
+      "  - {name: robust, plugin: robust_triangulation}\n"
+      "  - {name: two_stage, plugin: two_stage}\n"
+      "  - {name: bspline, plugin: end_to_end}\n"
+      "  - {name: mlp, plugin: end_to_end, trajectory: mlp}\n"
+      "  - {name: paper, plugin: end_to_end, trajectory: mlp, mlp_preset: paper}\n");
+  const ExpandedExperiment expanded = ExpandTasks(spec, MakeBuiltinPlugins());
+  ASSERT_EQ(expanded.tasks.size(), 6u);
+  std::map<std::string, double> cost;
+  for (const TaskSpec& t : expanded.tasks)
+    cost[t.method->name] = ExpectedTaskCost(expanded.points[t.sweep_point], t);
+  EXPECT_GT(cost["dlt"], 0);
+  EXPECT_LT(cost["dlt"], cost["robust"]);
+  EXPECT_LT(cost["robust"], cost["two_stage"]);
+  EXPECT_LT(cost["two_stage"], cost["bspline"]);
+  EXPECT_LT(cost["bspline"], cost["mlp"]);
+  EXPECT_LT(100 * cost["mlp"], cost["paper"]);
+  // The measured figures of docs/performance.md, within a factor of two: a
+  // 300-frame two_stage fit ~0.6 s, a 300-frame default mlp fit ~35 s.
+  EXPECT_GT(cost["two_stage"], 0.3);
+  EXPECT_LT(cost["two_stage"], 1.2);
+  EXPECT_GT(cost["mlp"], 17);
+  EXPECT_LT(cost["mlp"], 70);
+  // Twice the frames, twice the cost; more cameras cost more.
+  ExperimentSpec longer = expanded.points[0];
+  longer.data.duration_s = 20;
+  ExperimentSpec more_cameras = expanded.points[0];
+  more_cameras.data.num_cameras = 16;
+  for (const TaskSpec& t : expanded.tasks) {
+    EXPECT_DOUBLE_EQ(ExpectedTaskCost(longer, t), 2 * cost[t.method->name]) << t.method->name;
+    EXPECT_GT(ExpectedTaskCost(more_cameras, t), cost[t.method->name]) << t.method->name;
+  }
+}
+
+// Tasks start longest first (end_to_end, then two_stage, then dlt; the
+// plain progress lines say the order with one job), and neither the order
+// nor the progress reporting changes a number: the same results as a run
+// without progress, with two jobs, and as runs of each method alone (where
+// two_stage computes its own fit instead of taking the one end_to_end left
+// in the run's cache).
+TEST(Runner, RunsLongestFirstAndProgressChangesNoResult) {
+  testing::TempDir dir;
+  const std::string methods =
+      "methods:\n"
+      "  - {name: dlt, plugin: dlt, num_threads: 1}\n"
+      "  - {name: two_stage, plugin: two_stage}\n"
+      "  - {name: end_to_end, plugin: end_to_end}\n";
+  const std::string head =
+      "name: order_test\n"
+      "seed: 5\n"
+      "data: {subjects: 2, tasks: [A], duration_s: 1, rig: ring, num_cameras: 4}\n"
+      "detectors:\n"
+      "  - {name: good, plugin: synthetic_error, preset: rtm_hand5}\n";
+  RunOptions o;
+  o.out_dir = dir.File("told");
+  o.jobs = 1;
+  o.progress = true;  // not a terminal here: plain lines in the log
+  std::ostringstream log;
+  RunExperiment(Spec(head + methods), MakeBuiltinPlugins(), MakeTrialSource(), MakeModelSource(), o,
+                log);
+  std::vector<std::string> ran;
+  std::istringstream lines(log.str());
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("[", 0) == 0) ran.push_back(line.substr(line.find("] ") + 2));
+  ASSERT_EQ(ran.size(), 6u) << log.str();
+  for (int k = 0; k < 6; ++k)
+    EXPECT_THAT(ran[k], HasSubstr(k < 2 ? " end_to_end: ok" : k < 4 ? " two_stage: ok" : " dlt: ok"))
+        << k;
+  RunSpec(Spec(head + methods), dir.File("plain"), 2);
+  const std::string told = NumericContent(dir.File("told/results.h5"));
+  EXPECT_GT(told.size(), 1000u);
+  EXPECT_EQ(told, NumericContent(dir.File("plain/results.h5")));
+  // Each method alone: its reconstructions are those of the shared run.
+  for (const std::string method : {"dlt", "two_stage", "end_to_end"}) {
+    const std::string alone = dir.File("alone_" + method);
+    RunSpec(Spec(head + "methods:\n  - {name: " + method + ", plugin: " + method +
+                 (method == "dlt" ? ", num_threads: 1" : "") + "}\n"),
+            alone, 1);
+    const ResultFile a = ResultFile::Open(alone + "/results.h5");
+    const ResultFile b = ResultFile::Open(dir.File("told/results.h5"));
+    for (const std::string& id : a.TaskIds()) {
+      const TaskRecord r = a.ReadTaskRecord(id);
+      const Reconstruction ra = a.ReadReconstruction(r.trial_id, r.detector, r.method);
+      const Reconstruction rb = b.ReadReconstruction(r.trial_id, r.detector, r.method);
+      ASSERT_EQ(ra.keypoints_in_world.num_frames(), rb.keypoints_in_world.num_frames());
+      for (int t = 0; t < ra.keypoints_in_world.num_frames(); ++t)
+        for (int j = 0; j < ra.keypoints_in_world.num_points(); ++j) {
+          const Eigen::Vector3d pa = ra.keypoints_in_world.at(t, j);
+          const Eigen::Vector3d pb = rb.keypoints_in_world.at(t, j);
+          EXPECT_TRUE(std::memcmp(pa.data(), pb.data(), sizeof(double) * 3) == 0)
+              << method << " " << r.trial_id << " frame " << t << " keypoint " << j;
+        }
+    }
+  }
 }
 
 // Detector metrics (docs/metrics.md "Detector metrics"): every task gets

@@ -9,6 +9,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
 
 #include "core/error.h"
 #include "core/marker_map.h"
@@ -339,6 +343,42 @@ TEST(MlpTrajectory, DeterministicForASeed) {
   EXPECT_EQ(std::memcmp(a.offsets.data(), b.offsets.data(), a.offsets.size() * sizeof(double)), 0);
   EXPECT_EQ(a.summary.final_cost, b.summary.final_cost);
   EXPECT_NE(std::memcmp(a.coordinates.data(), c.coordinates.data(), a.coordinates.size() * sizeof(double)), 0);
+}
+
+// The progress sink (core/plugins.h) hears every AdamW iteration of both
+// stages, in order, with the loss of each; the fit is bit-identical to one
+// without a sink.
+TEST(MlpTrajectory, ProgressSinkHearsEveryIterationAndChangesNothing) {
+  struct RecordingSink : ProgressSink {
+    std::vector<std::tuple<std::string, int, int, double>> calls;
+    void Report(std::string_view stage, int iteration, int max_iterations, double cost) override {
+      calls.emplace_back(std::string(stage), iteration, max_iterations, cost);
+    }
+  };
+  const Data d = MakeData(10);
+  const ModelFit init = PerturbedInit(d);
+  MlpTrajectoryOptions options = SmallOptions();
+  options.iterations = 30;
+  options.pretrain_iterations = 20;
+  const ModelFit plain = FitMlpTrajectory(d.observations, d.rig, Model(), init, {}, options, 7);
+  RecordingSink sink;
+  const ModelFit told =
+      FitMlpTrajectory(d.observations, d.rig, Model(), init, {}, options, 7, &sink);
+  EXPECT_EQ(std::memcmp(plain.coordinates.data(), told.coordinates.data(),
+                        plain.coordinates.size() * sizeof(double)),
+            0);
+  EXPECT_EQ(std::memcmp(plain.scales.data(), told.scales.data(), plain.scales.size() * sizeof(double)), 0);
+  EXPECT_EQ(plain.summary.final_cost, told.summary.final_cost);
+  ASSERT_EQ(sink.calls.size(), 50u);
+  for (int k = 0; k < 50; ++k) {
+    const auto& [stage, iteration, max_iterations, cost] = sink.calls[k];
+    EXPECT_EQ(stage, k < 20 ? "mlp: pretraining" : "mlp: AdamW") << k;
+    EXPECT_EQ(iteration, k < 20 ? k : k - 20);
+    EXPECT_EQ(max_iterations, k < 20 ? 20 : 30);
+    EXPECT_TRUE(std::isfinite(cost) && cost >= 0) << k;
+  }
+  // The objective the AdamW stage starts from is the fit's initial cost.
+  EXPECT_DOUBLE_EQ(std::get<3>(sink.calls[20]), told.summary.initial_cost);
 }
 
 TEST(MlpTrajectoryOptions, CheckNamesFieldValueAndRule) {

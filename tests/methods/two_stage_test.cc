@@ -12,6 +12,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <string>
+#include <string_view>
 #include <random>
 #include <vector>
 
@@ -414,6 +417,101 @@ TEST(TwoStage, DeterministicBitIdentical) {
   EXPECT_EQ(std::memcmp(a.coordinates.data(), c.coordinates.data(),
                         sizeof(double) * a.coordinates.size()),
             0);
+}
+
+// What a fit told its progress sink.
+struct RecordingSink : ProgressSink {
+  struct Call {
+    std::string stage;
+    int iteration, max_iterations;
+    double cost;
+  };
+  std::vector<Call> calls;
+  void Report(std::string_view stage, int iteration, int max_iterations, double cost) override {
+    calls.push_back({std::string(stage), iteration, max_iterations, cost});
+  }
+};
+
+// The progress sink (core/plugins.h) hears every stage in order with
+// iterations that never decrease within a stage, and the fit is bit-identical
+// to one without a sink.
+TEST(TwoStage, ProgressSinkHearsEveryStageAndChangesNothing) {
+  const ArmTrial trial = MakeArmTrial(40, 2, 16);
+  const ModelFit plain = FitTwoStage(trial.observations, trial.rig, ArmModel(), TwoStageOptions());
+  RecordingSink sink;
+  const ModelFit told =
+      FitTwoStage(trial.observations, trial.rig, ArmModel(), TwoStageOptions(), &sink);
+  EXPECT_EQ(std::memcmp(plain.coordinates.data(), told.coordinates.data(),
+                        sizeof(double) * plain.coordinates.size()),
+            0);
+  EXPECT_EQ(std::memcmp(plain.scales.data(), told.scales.data(), sizeof(double) * plain.scales.size()),
+            0);
+  EXPECT_EQ(
+      std::memcmp(plain.offsets.data(), told.offsets.data(), sizeof(double) * plain.offsets.size()),
+      0);
+  EXPECT_EQ(plain.summary.iterations, told.summary.iterations);
+
+  const std::vector<std::string> order = {"two_stage: static frames", "two_stage: scaling",
+                                          "two_stage: IK"};
+  std::map<std::string, int> count;
+  size_t stage = 0;
+  int last = -1;
+  for (const RecordingSink::Call& c : sink.calls) {
+    ASSERT_LT(stage, order.size());
+    if (c.stage != order[stage]) {
+      ++stage;
+      ASSERT_LT(stage, order.size()) << c.stage;
+      ASSERT_EQ(c.stage, order[stage]);
+      last = -1;
+    }
+    EXPECT_GE(c.iteration, last) << c.stage;
+    EXPECT_LE(c.iteration, c.max_iterations) << c.stage;
+    last = c.iteration;
+    ++count[c.stage];
+  }
+  EXPECT_EQ(stage, order.size() - 1);
+  // Every static frame (4 fit in 40 frames at the default spacing of 10).
+  EXPECT_GE(count["two_stage: static frames"], 1);
+  EXPECT_LE(count["two_stage: static frames"], TwoStageOptions().num_static_frames);
+  for (const RecordingSink::Call& c : sink.calls) {
+    if (c.stage == "two_stage: static frames") {
+      EXPECT_EQ(c.max_iterations, count["two_stage: static frames"]);
+    }
+  }
+  EXPECT_GE(count["two_stage: scaling"], 2);  // the start and at least one step
+  // One report per fitted frame, each with its frame's cost.
+  EXPECT_EQ(count["two_stage: IK"], told.summary.solves - 1);
+  EXPECT_EQ(sink.calls.back().max_iterations, 40);
+  for (const RecordingSink::Call& c : sink.calls) {
+    if (c.stage == "two_stage: IK") {
+      EXPECT_GE(c.cost, 0);
+    }
+  }
+}
+
+// Both IK linear solvers reach the same minimum within the solves'
+// tolerances; the option names its field when wrong.
+TEST(TwoStage, IkLinearSolversAgree) {
+  const ArmTrial trial = MakeArmTrial(40, 2, 16);
+  TwoStageOptions qr;
+  qr.ik_linear_solver = "dense_qr";
+  const ModelFit a = FitTwoStage(trial.observations, trial.rig, ArmModel(), TwoStageOptions());
+  const ModelFit b = FitTwoStage(trial.observations, trial.rig, ArmModel(), qr);
+  ASSERT_EQ(a.frame_status, b.frame_status);
+  double worst_marker = 0;
+  for (int t = 0; t < a.coordinates.rows(); ++t) {
+    if (a.frame_status[t] == PointStatus::kFailed) continue;
+    const MarkerPoints xa = ArmModel().Markers(a.coordinates.row(t).transpose(), a.scales, a.offsets);
+    const MarkerPoints xb = ArmModel().Markers(b.coordinates.row(t).transpose(), b.scales, b.offsets);
+    worst_marker = std::max(worst_marker, (xa - xb).rowwise().norm().maxCoeff());
+  }
+  EXPECT_LT(worst_marker, 1e-5);  // metres, against millimetres of noise
+  EXPECT_LT((a.scales - b.scales).cwiseAbs().maxCoeff(), 1e-5);
+  qr.ik_linear_solver = "lu";
+  EXPECT_THAT([&] { qr.Check(); },
+              ::testing::ThrowsMessage<Error>(
+                  AllOf(HasSubstr("TwoStageOptions::ik_linear_solver = 'lu'"),
+                        HasSubstr("dense_normal_cholesky, dense_qr"))));
 }
 
 TEST(TwoStage, RejectsFewerThanTwoCameras) {
