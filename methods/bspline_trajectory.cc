@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "methods/inverse_kinematics.h"
+#include "methods/solver_progress.h"
 
 namespace hb {
 
@@ -969,12 +970,16 @@ class ActiveSetUpdate : public ceres::IterationCallback {
 // the cost by less than the function tolerance; not converged when the
 // solves (options.max_bound_solves) or the iterations (options.max_iterations,
 // over all solves) run out first.
-BoundedSolve SolveWithBounds(const BSplineTrajectoryOptions& options, BSplineProblem* problem) {
+BoundedSolve SolveWithBounds(const BSplineTrajectoryOptions& options, BSplineProblem* problem,
+                             ProgressSink* progress_sink, const std::string& stage) {
   BoundedSolve out;
   if (options.max_bound_solves == 0) {
     // One solve with Ceres's clipped steps.
     problem->SetActiveSet(false);
-    ceres::Solve(SolverOptions(options, problem), &problem->problem(), &out.last);
+    ceres::Solver::Options solver = SolverOptions(options, problem);
+    SolverProgress progress(progress_sink, stage, options.max_iterations);
+    progress.AddTo(&solver);
+    ceres::Solve(solver, &problem->problem(), &out.last);
     out.initial_cost = out.last.initial_cost;
     out.iterations = static_cast<int>(out.last.iterations.size()) - 1;
     out.active_set_stable = true;
@@ -990,6 +995,8 @@ BoundedSolve SolveWithBounds(const BSplineTrajectoryOptions& options, BSplinePro
     solver.callbacks.push_back(&update);
     // The callback reads the parameters: Ceres keeps them current.
     solver.update_state_every_iteration = true;
+    SolverProgress progress(progress_sink, stage, solver.max_num_iterations);
+    progress.AddTo(&solver);
     ceres::Solve(solver, &problem->problem(), &out.last);
     if (out.solves == 1) out.initial_cost = out.last.initial_cost;
     out.iterations += static_cast<int>(out.last.iterations.size()) - 1;
@@ -1070,7 +1077,7 @@ void SolveWindow(const Observations2D& observations, const Rig& rig, const Kinem
                  const UniformCubicBSpline& spline, const ReprojectionObjectiveOptions& objective,
                  const BSplineTrajectoryOptions& options, const std::vector<int>& held,
                  const std::vector<int>& held_scales, const SplineWindow& window,
-                 SolvedParameters* solved) {
+                 ProgressSink* progress, const std::string& stage, SolvedParameters* solved) {
   BSplineProblem problem(observations, rig, model, spline, objective, options.compress_residuals,
                          options.num_threads, window);
   if (problem.num_detections() == 0) return;
@@ -1078,7 +1085,7 @@ void SolveWindow(const Observations2D& observations, const Rig& rig, const Kinem
   problem.SetBounds(options.min_scale, options.max_scale);
   problem.Hold(held, held_scales);
   problem.HoldWindow();
-  const BoundedSolve solve = SolveWithBounds(options, &problem);
+  const BoundedSolve solve = SolveWithBounds(options, &problem, progress, stage);
   const SplineControlPoints control = problem.Control();
   const int first = window.hold_start ? window.begin + 3 : window.begin;
   const int end = std::min(window.end, spline.num_control_points());
@@ -1127,7 +1134,7 @@ std::vector<SplineWindow> Windows(const UniformCubicBSpline& spline, const BSpli
 ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig,
                               const KinematicModel& model, const ModelFit& init,
                               const ReprojectionObjectiveOptions& objective,
-                              const BSplineTrajectoryOptions& options) {
+                              const BSplineTrajectoryOptions& options, ProgressSink* progress) {
   const auto start = std::chrono::steady_clock::now();
   CheckObjectiveOptions(objective);
   options.Check();
@@ -1156,8 +1163,12 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   const std::vector<SplineWindow> windows =
       windowed ? Windows(spline, options) : std::vector<SplineWindow>{SplineWindow()};
   solved.windows = static_cast<int>(windows.size());
-  for (const SplineWindow& window : windows)
-    SolveWindow(observations, rig, model, spline, objective, options, held, held_scales, window, &solved);
+  for (size_t w = 0; w < windows.size(); ++w) {
+    const std::string stage =
+        windowed ? StrCat("bspline: LM, window ", w + 1, " of ", windows.size()) : "bspline: LM";
+    SolveWindow(observations, rig, model, spline, objective, options, held, held_scales, windows[w],
+                progress, stage, &solved);
+  }
   if (solved.num_detections == 0)
     HB_THROW("end_to_end (bspline): no usable detection of a keypoint with a model marker (",
              observations.num_frames(), " frames, ", observations.num_cameras(), " cameras)");

@@ -37,6 +37,7 @@
 #include "core/data.h"
 #include "core/kinematics.h"
 #include "core/options.h"
+#include "core/plugins.h"
 #include "methods/bspline.h"
 #include "methods/model_fit.h"
 #include "methods/reprojection_objective.h"
@@ -150,10 +151,13 @@ std::vector<std::vector<int>> CoordinateGroups(const KinematicModel& model);
 // (e.g. confidences outside [0, 1]), fewer than kMinFramesForSpline frames,
 // no usable detection of a keypoint with a model marker, an init of the wrong
 // size or without a single usable frame, and bad options.
+// `progress` (optional) hears every Levenberg-Marquardt iteration of every
+// solve ("bspline: LM", or "bspline: LM, window k of n"); it changes nothing.
 ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig,
                               const KinematicModel& model, const ModelFit& init,
                               const ReprojectionObjectiveOptions& objective,
-                              const BSplineTrajectoryOptions& options);
+                              const BSplineTrajectoryOptions& options,
+                              ProgressSink* progress = nullptr);
 
 // What the solver's cost function computes at given parameters, for tests and
 // diagnostics: the Ceres problem of FitBSplineTrajectory evaluated once.

@@ -128,9 +128,11 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   }
   ModelFit fit;
   if (options_.trajectory == "bspline") {
-    fit = FitBSplineTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.bspline);
+    fit = FitBSplineTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.bspline,
+                               input.progress);
   } else {
-    fit = FitMlpTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.mlp, input.seed);
+    fit = FitMlpTrajectory(*fitted, *input.rig, *input.model, init, objective, options_.mlp, input.seed,
+                           input.progress);
   }
   // The strength of the fitted parameters at the fitted poses, with the
   // markers seen by at least two cameras per frame (the init's gauge).

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <tuple>
 
 #include "core/config.h"
 #include "core/error.h"
@@ -348,6 +349,48 @@ TEST(FitBSplineTrajectory, WindowsFitOneCurve) {
   EXPECT_THAT(ErrorOf([&] { options.Check(); }), HasSubstr("window_overlap_frames"));
 }
 
+
+// A progress sink hears the Levenberg-Marquardt iterations of every solve
+// (in windows, named by window) and changes nothing.
+TEST(FitBSplineTrajectory, ProgressSinkHearsTheIterationsAndChangesNothing) {
+  struct RecordingSink : ProgressSink {
+    std::vector<std::tuple<std::string, int, int, double>> calls;
+    void Report(std::string_view stage, int iteration, int max_iterations, double cost) override {
+      calls.emplace_back(std::string(stage), iteration, max_iterations, cost);
+    }
+  };
+  const Synthetic s = MakeSynthetic(40, 1, false);
+  const ModelFit init = PerturbedInit(s, 0.01);
+  for (double window : {0.0, 20.0}) {
+    BSplineTrajectoryOptions options;
+    options.max_iterations = 100;
+    options.window_frames = window;
+    options.window_overlap_frames = 10;
+    const ModelFit plain = Fit(s, init, options);
+    RecordingSink sink;
+    const ModelFit told =
+        FitBSplineTrajectory(s.observations, s.rig, Model(), init, {}, options, &sink);
+    EXPECT_EQ(std::memcmp(plain.coordinates.data(), told.coordinates.data(),
+                          plain.coordinates.size() * sizeof(double)),
+              0);
+    EXPECT_EQ(plain.summary.final_cost, told.summary.final_cost);
+    ASSERT_FALSE(sink.calls.empty());
+    // Iteration 0 of each solve, then increasing within it; as many
+    // iterations after 0 as the fit counts.
+    int iterations = 0;
+    for (size_t k = 0; k < sink.calls.size(); ++k) {
+      const auto& [stage, iteration, max_iterations, cost] = sink.calls[k];
+      EXPECT_THAT(stage, HasSubstr(window > 0 ? "bspline: LM, window " : "bspline: LM")) << k;
+      if (k > 0 && iteration != 0) {
+        EXPECT_EQ(iteration, std::get<1>(sink.calls[k - 1]) + 1) << k;
+      }
+      iterations += iteration > 0;
+      EXPECT_LE(iteration, max_iterations);
+      EXPECT_TRUE(std::isfinite(cost) && cost >= 0) << k;
+    }
+    EXPECT_EQ(iterations, told.summary.iterations) << told.summary.message;
+  }
+}
 
 TEST(FitBSplineTrajectory, BadInput) {
   const Synthetic s = MakeSynthetic(6, 0, false);
