@@ -305,11 +305,44 @@ class KinematicModel {
 
  private:
   KinematicModel() = default;
+  // Build and its stages, in order (core/kinematics_build.cc).
   void Build(const MarkerMap& map);
+  void BuildBodiesAndJoints(const mjModel_* m);
+  void BuildCouplings(const mjModel_* m);  // also coupling_order_
+  void BuildCoordinates(const mjModel_* m);
+  void BuildMarkers(const mjModel_* m, const MarkerMap& map);
+  void BuildScaleGroups(const mjModel_* m, const MarkerMap& map);
+  void BuildShortcuts();  // joint_unit_axis_, body_pos_mask_, marker_pos_mask_
+  // Sorted coordinate indices that move a marker on `body` (KinematicMarker::coordinates).
+  std::vector<int> MarkerCoordinates(int body) const;
   void CheckInputs(const double* coordinates, int num_coordinates, const Eigen::VectorXd& scales,
                    const MarkerPoints& offsets, const std::string& frame) const;
+  // The Jacobian of the double path (core/kinematics_jacobian.cc) and its stages:
+  // d value / d independent coordinate of every joint through its couplings
+  // into dv [njoint], the coordinate columns into jq_data (dense or compact,
+  // columns of one joint `stride` apart), the scale columns and d marker / d offset.
   void Jacobian(const double* coordinates, const double* scales, JacobianForm form,
                 KinematicsResult* result) const;
+  void JointValueRates(const KinematicFrames<double>& frames, double* dv) const;
+  void CoordinateColumns(const double* coordinates, const double* dv, bool dense, int stride,
+                         double* jq_data, KinematicsResult* result) const;
+  void ScaleColumns(const double* scales, KinematicsResult* result) const;
+  // Stages of the templated Evaluate (core/kinematics_impl.h): scalar joint
+  // values, body scales, body poses (joint by joint within a body) and markers.
+  template <typename T>
+  void EvaluateJointValues(const T* coordinates, KinematicFrames<T>* frames) const;
+  template <typename T>
+  void EvaluateBodyScales(const T* scales, KinematicFrames<T>* frames) const;
+  template <typename T>
+  void EvaluateBodyPoses(const T* coordinates, KinematicFrames<T>* frames) const;
+  // Moves the pose (rot, pos) of a non-free body through its joint j; shift
+  // accumulates the origin shift per unit own scale (s_own) of the anchors.
+  template <typename T>
+  void EvaluateJoint(int j, const T* coordinates, const T& s_own, Eigen::Matrix<T, 3, 3>* rot,
+                     Eigen::Matrix<T, 3, 1>* pos, Eigen::Matrix<T, 3, 1>* shift,
+                     KinematicFrames<T>* frames) const;
+  template <typename T>
+  void EvaluateMarkers(const T* offsets, const KinematicFrames<T>& frames, T* markers) const;
   void BuildJacobianTerms();
 
   // Static per-marker lists for the Jacobian path.

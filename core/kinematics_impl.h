@@ -182,12 +182,11 @@ HB_KINEMATICS_INLINE void RotateAboutUnitAxis(Eigen::Matrix<T, 3, 3>* rot, int a
 
 }  // namespace kinematics_internal
 
+// The stages below are forced inline: together they are the one kernel that the
+// double and Jet paths run, as fast as when it was written as a single function.
 template <typename T>
 void KinematicModel::Evaluate(const T* coordinates, const T* scales, const T* offsets,
                               T* markers, KinematicFrames<T>* frames) const {
-  using Vec3 = Eigen::Matrix<T, 3, 1>;
-  using Mat3 = Eigen::Matrix<T, 3, 3>;
-  namespace ki = kinematics_internal;
   const int nb = num_bodies();
   const int nj = num_joints();
   KinematicFrames<T>& f = *frames;
@@ -199,8 +198,18 @@ void KinematicModel::Evaluate(const T* coordinates, const T* scales, const T* of
   f.joint_frame.resize(nj);
   f.body_offset.resize(nb);
   f.anchor_shift.resize(nb);
+  EvaluateJointValues(coordinates, &f);
+  EvaluateBodyScales(scales, &f);
+  EvaluateBodyPoses(coordinates, &f);
+  EvaluateMarkers(offsets, f, markers);
+}
 
+template <typename T>
+HB_KINEMATICS_INLINE void KinematicModel::EvaluateJointValues(const T* coordinates,
+                                                              KinematicFrames<T>* frames) const {
   // Scalar joint values: coordinates, then couplings in dependency order.
+  KinematicFrames<T>& f = *frames;
+  const int nj = num_joints();
   for (int j = 0; j < nj; ++j) {
     const KinematicJoint& joint = joints_[j];
     if ((joint.kind == JointKind::kHinge || joint.kind == JointKind::kSlide) && joint.coordinate >= 0)
@@ -215,18 +224,32 @@ void KinematicModel::Evaluate(const T* coordinates, const T* scales, const T* of
     }
     f.joint_value[k.dependent] = value + joints_[k.dependent].reference;
   }
+}
 
+template <typename T>
+HB_KINEMATICS_INLINE void KinematicModel::EvaluateBodyScales(const T* scales,
+                                                             KinematicFrames<T>* frames) const {
   // Body scales: product of the scales of the groups that list the body.
+  const int nb = num_bodies();
   for (int b = 0; b < nb; ++b) {
     T s = T(1.0);
     for (int g : bodies_[b].scale_groups) s *= scales[g];
-    f.body_scale[b] = s;
+    frames->body_scale[b] = s;
   }
+}
 
+template <typename T>
+HB_KINEMATICS_INLINE void KinematicModel::EvaluateBodyPoses(const T* coordinates,
+                                                            KinematicFrames<T>* frames) const {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  namespace ki = kinematics_internal;
+  KinematicFrames<T>& f = *frames;
   f.bodies[0].rotation = Mat3::Identity();
   f.bodies[0].position = Vec3::Zero();
   f.body_offset[0] = Vec3::Zero();
   f.anchor_shift[0] = Vec3::Zero();
+  const int nb = num_bodies();
   for (int b = 1; b < nb; ++b) {
     const KinematicBody& body = bodies_[b];
     const BodyPose<T>& parent = f.bodies[body.parent];
@@ -250,67 +273,88 @@ void KinematicModel::Evaluate(const T* coordinates, const T* scales, const T* of
       f.body_offset[b] = offset;
       pos = parent.position + offset * s_parent;
       rot = body.identity_rotation ? parent.rotation : ki::Mul(parent.rotation, body.rotation);
-      for (int j = body.first_joint; j < body.first_joint + body.num_joints; ++j) {
-        const KinematicJoint& joint = joints_[j];
-        if (joint.kind == JointKind::kBall) f.joint_frame[j] = rot;  // only balls need it
-        switch (joint.kind) {
-          case JointKind::kHinge: {
-            const T angle = f.joint_value[j] - joint.reference;
-            const int a = joint_unit_axis_[j];
-            if (a >= 0 && !joint.has_anchor) {
-              // Axis along +-e_a: same values as the general branch below, fewer products.
-              using std::cos;
-              using std::sin;
-              const double sign = joint.axis(a);
-              for (int i = 0; i < 3; ++i) f.joint_axis[j](i) = rot(i, a) * sign;
-              f.joint_anchor[j] = pos;
-              const T c = cos(angle);
-              const T s = sin(angle);
-              const T v = T(1.0) - c;
-              ki::RotateAboutUnitAxis(&rot, a, c, T(s * sign), T(c + v));
-              break;
-            }
-            f.joint_axis[j] = ki::Mul(rot, joint.axis);
-            if (joint.has_anchor) {
-              const Vec3 before = ki::Mul(rot, joint.anchor);
-              const Vec3 anchor = pos + before * s_own;
-              rot = ki::Mul(rot, ki::AxisAngle(joint.axis, angle));
-              const Vec3 after = ki::Mul(rot, joint.anchor);
-              pos = anchor - after * s_own;
-              shift += before - after;
-              f.joint_anchor[j] = anchor;
-            } else {
-              f.joint_anchor[j] = pos;
-              rot = ki::Mul(rot, ki::AxisAngle(joint.axis, angle));
-            }
-            break;
-          }
-          case JointKind::kSlide: {
-            f.joint_axis[j] = ki::Mul(rot, joint.axis);
-            f.joint_anchor[j] = pos + ki::Mul(rot, joint.anchor) * s_own;
-            pos += f.joint_axis[j] * (f.joint_value[j] - joint.reference);
-            break;
-          }
-          case JointKind::kBall: {
-            const Vec3 before = ki::Mul(rot, joint.anchor);
-            const Vec3 anchor = pos + before * s_own;
-            rot = ki::Mul(rot, ki::RotationVector(coordinates + joint.coordinate));
-            const Vec3 after = ki::Mul(rot, joint.anchor);
-            pos = anchor - after * s_own;
-            shift += before - after;
-            f.joint_anchor[j] = anchor;
-            break;
-          }
-          case JointKind::kFree:
-            break;  // only as the first joint of a top-level body (MuJoCo enforces it)
-        }
-      }
+      for (int j = body.first_joint; j < body.first_joint + body.num_joints; ++j)
+        EvaluateJoint(j, coordinates, s_own, &rot, &pos, &shift, &f);
     }
     f.anchor_shift[b] = shift;
     f.bodies[b].rotation = rot;
     f.bodies[b].position = pos;
   }
+}
 
+template <typename T>
+HB_KINEMATICS_INLINE void KinematicModel::EvaluateJoint(int j, const T* coordinates, const T& s_own,
+                                                        Eigen::Matrix<T, 3, 3>* rot_io,
+                                                        Eigen::Matrix<T, 3, 1>* pos_io,
+                                                        Eigen::Matrix<T, 3, 1>* shift_io,
+                                                        KinematicFrames<T>* frames) const {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  namespace ki = kinematics_internal;
+  KinematicFrames<T>& f = *frames;
+  Eigen::Matrix<T, 3, 3>& rot = *rot_io;
+  Vec3& pos = *pos_io;
+  Vec3& shift = *shift_io;
+  const KinematicJoint& joint = joints_[j];
+  if (joint.kind == JointKind::kBall) f.joint_frame[j] = rot;  // only balls need it
+  switch (joint.kind) {
+    case JointKind::kHinge: {
+      const T angle = f.joint_value[j] - joint.reference;
+      const int a = joint_unit_axis_[j];
+      if (a >= 0 && !joint.has_anchor) {
+        // Axis along +-e_a: same values as the general branch below, fewer products.
+        using std::cos;
+        using std::sin;
+        const double sign = joint.axis(a);
+        for (int i = 0; i < 3; ++i) f.joint_axis[j](i) = rot(i, a) * sign;
+        f.joint_anchor[j] = pos;
+        const T c = cos(angle);
+        const T s = sin(angle);
+        const T v = T(1.0) - c;
+        ki::RotateAboutUnitAxis(&rot, a, c, T(s * sign), T(c + v));
+        break;
+      }
+      f.joint_axis[j] = ki::Mul(rot, joint.axis);
+      if (joint.has_anchor) {
+        const Vec3 before = ki::Mul(rot, joint.anchor);
+        const Vec3 anchor = pos + before * s_own;
+        rot = ki::Mul(rot, ki::AxisAngle(joint.axis, angle));
+        const Vec3 after = ki::Mul(rot, joint.anchor);
+        pos = anchor - after * s_own;
+        shift += before - after;
+        f.joint_anchor[j] = anchor;
+      } else {
+        f.joint_anchor[j] = pos;
+        rot = ki::Mul(rot, ki::AxisAngle(joint.axis, angle));
+      }
+      break;
+    }
+    case JointKind::kSlide: {
+      f.joint_axis[j] = ki::Mul(rot, joint.axis);
+      f.joint_anchor[j] = pos + ki::Mul(rot, joint.anchor) * s_own;
+      pos += f.joint_axis[j] * (f.joint_value[j] - joint.reference);
+      break;
+    }
+    case JointKind::kBall: {
+      const Vec3 before = ki::Mul(rot, joint.anchor);
+      const Vec3 anchor = pos + before * s_own;
+      rot = ki::Mul(rot, ki::RotationVector(coordinates + joint.coordinate));
+      const Vec3 after = ki::Mul(rot, joint.anchor);
+      pos = anchor - after * s_own;
+      shift += before - after;
+      f.joint_anchor[j] = anchor;
+      break;
+    }
+    case JointKind::kFree:
+      break;  // only as the first joint of a top-level body (MuJoCo enforces it)
+  }
+}
+
+template <typename T>
+HB_KINEMATICS_INLINE void KinematicModel::EvaluateMarkers(const T* offsets,
+                                                          const KinematicFrames<T>& f,
+                                                          T* markers) const {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  namespace ki = kinematics_internal;
   for (int m = 0; m < num_markers(); ++m) {
     const KinematicMarker& marker = markers_[m];
     const BodyPose<T>& body = f.bodies[marker.body];

@@ -164,97 +164,116 @@ void CompareRunsOptions::Check() const {
     HB_THROW("compare: --correction '", correction, "' is not allowed; use holm or none");
 }
 
-MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& baseline_run) {
-  const std::string& nn = new_run.name;
-  const std::string& bn = baseline_run.name;
-  if (new_run.records.empty()) HB_THROW(nn, ": no task records (/tasks is empty): nothing to compare");
-  if (baseline_run.records.empty())
-    HB_THROW(bn, ": no task records (/tasks is empty): nothing to compare");
-  const std::map<std::string, TrialHash> nh = TrialHashes(new_run, bn);
-  const std::map<std::string, TrialHash> bh = TrialHashes(baseline_run, nn);
+namespace {
 
-  MergedRunRecords out;
-  std::vector<std::string> only_new, only_baseline, unchecked, unchecked_ids, mismatched;
-  const TaskRecord* mismatch_new = nullptr;
+// How the trial ids of two runs match up by their trial data hashes.
+struct TrialMatch {
+  std::vector<std::string> shared;          // in both, equal hashes
+  std::vector<std::string> only_new, only_baseline;
+  std::vector<std::string> unchecked;       // in both, a hash missing (with why)
+  std::vector<std::string> unchecked_ids;   // their trial ids
+  std::vector<std::string> mismatched;      // in both, different hashes (with the hashes)
+  const TaskRecord* mismatch_new = nullptr;       // a task of the first mismatched trial
   const TaskRecord* mismatch_baseline = nullptr;
+};
+
+TrialMatch MatchTrials(const std::map<std::string, TrialHash>& nh,
+                       const std::map<std::string, TrialHash>& bh, const std::string& nn,
+                       const std::string& bn) {
+  TrialMatch m;
   for (const auto& [trial, h] : nh) {
     const auto it = bh.find(trial);
     if (it == bh.end()) {
-      only_new.push_back(trial);
+      m.only_new.push_back(trial);
       continue;
     }
     if (h.hash.empty() || it->second.hash.empty()) {
-      unchecked.push_back(StrCat(trial, " (no task of ", h.hash.empty() ? nn : bn,
-                                 " loaded its data: all failed)"));
-      unchecked_ids.push_back(trial);
+      m.unchecked.push_back(StrCat(trial, " (no task of ", h.hash.empty() ? nn : bn,
+                                   " loaded its data: all failed)"));
+      m.unchecked_ids.push_back(trial);
       continue;
     }
     if (h.hash != it->second.hash) {
-      mismatched.push_back(StrCat(trial, " (", h.hash, " in ", nn, ", ", it->second.hash, " in ",
-                                  bn, ")"));
-      if (mismatch_new == nullptr) {
-        mismatch_new = h.example;
-        mismatch_baseline = it->second.example;
+      m.mismatched.push_back(StrCat(trial, " (", h.hash, " in ", nn, ", ", it->second.hash, " in ",
+                                    bn, ")"));
+      if (m.mismatch_new == nullptr) {
+        m.mismatch_new = h.example;
+        m.mismatch_baseline = it->second.example;
       }
       continue;
     }
-    out.shared_trials.push_back(trial);
+    m.shared.push_back(trial);
   }
   for (const auto& [trial, h] : bh)
-    if (!nh.count(trial)) only_baseline.push_back(trial);
+    if (!nh.count(trial)) m.only_baseline.push_back(trial);
+  return m;
+}
 
-  auto ids_of = [](const std::map<std::string, TrialHash>& m) {
+// Throws when some trial ids have different data in the two runs, or none is in both.
+void CheckTrialData(const TrialMatch& m, const std::map<std::string, TrialHash>& nh,
+                    const std::map<std::string, TrialHash>& bh, const RunRecords& new_run,
+                    const RunRecords& baseline_run) {
+  const std::string& nn = new_run.name;
+  const std::string& bn = baseline_run.name;
+  auto ids_of = [](const std::map<std::string, TrialHash>& hashes) {
     std::vector<std::string> ids;
-    for (const auto& [id, h] : m) ids.push_back(id);
+    for (const auto& [id, h] : hashes) ids.push_back(id);
     return ids;
   };
-  if (!mismatched.empty()) {
-    const std::string diff = ConfigDifference(*mismatch_new, nn, *mismatch_baseline, bn);
-    HB_THROW(nn, " and ", bn, " do not share trial data: ", mismatched.size(), " of ",
-             mismatched.size() + out.shared_trials.size() + unchecked.size(),
-             " trial ids in both files have different trial data hashes: ", FirstFew(mismatched),
+  if (!m.mismatched.empty()) {
+    const std::string diff = ConfigDifference(*m.mismatch_new, nn, *m.mismatch_baseline, bn);
+    HB_THROW(nn, " and ", bn, " do not share trial data: ", m.mismatched.size(), " of ",
+             m.mismatched.size() + m.shared.size() + m.unchecked.size(),
+             " trial ids in both files have different trial data hashes: ", FirstFew(m.mismatched),
              ". ",
              diff.empty()
                  ? StrCat("Their tasks' configs agree on the seed, data options, model and trial, "
                           "so the code that made the data differs (", nn, ": ",
                           new_run.code_version, "; ", bn, ": ", baseline_run.code_version, ")")
-                 : StrCat("What differs in the tasks' configs (trial ", mismatch_new->trial_id,
+                 : StrCat("What differs in the tasks' configs (trial ", m.mismatch_new->trial_id,
                           "): ", diff),
              ". Run the new experiment on the baseline's data (the same seed and data block)");
   }
-  if (out.shared_trials.empty() && unchecked.empty()) {
+  if (m.shared.empty() && m.unchecked.empty()) {
     HB_THROW(nn, " and ", bn, " share no trial: no trial id is in both files (", nn, ": ",
              FirstFew(ids_of(nh), 3), "; ", bn, ": ", FirstFew(ids_of(bh), 3),
              "). Run the new experiment on the baseline's data (the same seed and data block)");
   }
+}
 
-  // Detector labels name the same rows only with the same sweep point.
+// Detector labels name the same rows only with the same sweep point.
+void CheckSweepLabels(const RunRecords& new_run, const RunRecords& baseline_run) {
   std::map<std::string, std::string> baseline_sweep;
   for (const TaskRecord& r : baseline_run.records) baseline_sweep.emplace(r.detector, r.sweep_label);
   for (const TaskRecord& r : new_run.records) {
     const auto it = baseline_sweep.find(r.detector);
     if (it != baseline_sweep.end() && it->second != r.sweep_label)
-      HB_THROW("detector '", r.detector, "' is at sweep point '", r.sweep_label, "' in ", nn,
-               " and '", it->second, "' in ", bn,
+      HB_THROW("detector '", r.detector, "' is at sweep point '", r.sweep_label, "' in ",
+               new_run.name, " and '", it->second, "' in ", baseline_run.name,
                ": the same label would name two rows; rename the detector in the new run");
   }
+}
 
-  std::set<std::string> shared(out.shared_trials.begin(), out.shared_trials.end());
-  shared.insert(unchecked_ids.begin(), unchecked_ids.end());
+// The records of both runs on the `shared` trials, one per task key, sorted;
+// *kept_once counts the tasks in both with the same id. Throws when a key has
+// different task ids in the two runs.
+std::vector<TaskRecord> MergeSharedRecords(const RunRecords& new_run,
+                                           const RunRecords& baseline_run,
+                                           const std::set<std::string>& shared, int* kept_once) {
   std::map<TaskKey, const TaskRecord*> merged;
   for (const TaskRecord& r : baseline_run.records)
     if (shared.count(r.trial_id)) merged.emplace(KeyOf(r), &r);
-  int kept_once = 0;
+  *kept_once = 0;
   std::vector<std::string> conflicts;
   for (const TaskRecord& r : new_run.records) {
     if (!shared.count(r.trial_id)) continue;
     const auto [it, inserted] = merged.emplace(KeyOf(r), &r);
     if (inserted) continue;
     if (it->second->id == r.id) {
-      ++kept_once;
+      ++*kept_once;
     } else {
-      conflicts.push_back(StrCat(DescribeKey(r), ": task ", r.id, " in ", nn, ", ", it->second->id,
-                                 " in ", bn));
+      conflicts.push_back(StrCat(DescribeKey(r), ": task ", r.id, " in ", new_run.name, ", ",
+                                 it->second->id, " in ", baseline_run.name));
     }
   }
   if (!conflicts.empty()) {
@@ -266,21 +285,47 @@ MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& ba
              ". Rename the detector or the method in the new run so that its tasks are rows or "
              "columns of their own");
   }
-  for (const auto& [key, r] : merged) out.records.push_back(*r);
-  std::sort(out.records.begin(), out.records.end(), [](const TaskRecord& a, const TaskRecord& b) {
+  std::vector<TaskRecord> records;
+  for (const auto& [key, r] : merged) records.push_back(*r);
+  std::sort(records.begin(), records.end(), [](const TaskRecord& a, const TaskRecord& b) {
     return std::tie(a.sweep_point, a.detector, a.method, a.trial_id, a.id) <
            std::tie(b.sweep_point, b.detector, b.method, b.trial_id, b.id);
   });
+  return records;
+}
+
+}  // namespace
+
+MergedRunRecords MergeRunRecords(const RunRecords& new_run, const RunRecords& baseline_run) {
+  const std::string& nn = new_run.name;
+  const std::string& bn = baseline_run.name;
+  if (new_run.records.empty()) HB_THROW(nn, ": no task records (/tasks is empty): nothing to compare");
+  if (baseline_run.records.empty())
+    HB_THROW(bn, ": no task records (/tasks is empty): nothing to compare");
+  const std::map<std::string, TrialHash> nh = TrialHashes(new_run, bn);
+  const std::map<std::string, TrialHash> bh = TrialHashes(baseline_run, nn);
+
+  const TrialMatch match = MatchTrials(nh, bh, nn, bn);
+  CheckTrialData(match, nh, bh, new_run, baseline_run);
+  CheckSweepLabels(new_run, baseline_run);
+  MergedRunRecords out;
+  out.shared_trials = match.shared;
+  std::set<std::string> shared(out.shared_trials.begin(), out.shared_trials.end());
+  shared.insert(match.unchecked_ids.begin(), match.unchecked_ids.end());
+  int kept_once = 0;
+  out.records = MergeSharedRecords(new_run, baseline_run, shared, &kept_once);
 
   out.notes.push_back(StrCat("Trials: ", out.shared_trials.size(), " trial id(s) are in both ", nn,
                              " and ", bn, " with equal trial data hashes; the tables pair them"));
-  if (!only_new.empty())
-    out.notes.push_back(StrCat("Trials only in ", nn, ", left out: ", FirstFew(only_new, 10)));
-  if (!only_baseline.empty())
-    out.notes.push_back(StrCat("Trials only in ", bn, ", left out: ", FirstFew(only_baseline, 10)));
-  if (!unchecked.empty())
+  if (!match.only_new.empty())
+    out.notes.push_back(
+        StrCat("Trials only in ", nn, ", left out: ", FirstFew(match.only_new, 10)));
+  if (!match.only_baseline.empty())
+    out.notes.push_back(
+        StrCat("Trials only in ", bn, ", left out: ", FirstFew(match.only_baseline, 10)));
+  if (!match.unchecked.empty())
     out.notes.push_back(StrCat("Trials whose data could not be checked (their failed tasks are "
-                               "counted as failed): ", FirstFew(unchecked, 10)));
+                               "counted as failed): ", FirstFew(match.unchecked, 10)));
   if (kept_once > 0)
     out.notes.push_back(StrCat(kept_once, " task(s) are in both files with the same task id (the "
                                "same effective config) and are counted once"));

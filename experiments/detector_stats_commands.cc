@@ -202,14 +202,11 @@ DetectorStatsReport ComputeDetectorStats(const ExperimentSpec& spec, const Plugi
   return report;
 }
 
-std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
-                                            const std::string& out_dir) {
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) HB_THROW(out_dir, ": cannot create output directory: ", ec.message());
-  const DetectorStatsOptions& o = report.options;
+namespace {
 
-  // One row per (trial, detector, errors, unit).
+// detector_stats.csv (one row per trial, detector, errors and unit) and
+// detector_stats_bins.csv (one row per confidence bin of each, rank and fixed bins).
+void StatsCsv(const DetectorStatsReport& report, std::string* csv_text, std::string* bins_text) {
   std::ostringstream csv;
   csv << "trial,detector,errors,unit,n,excluded,spearman,auroc_gross,gross_threshold,gross,"
          "gross_share,gross_confident_share,confident_share,mean,median,p75,p90,runs,"
@@ -242,8 +239,13 @@ std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
       }
     }
   }
+  *csv_text = csv.str();
+  *bins_text = bins.str();
+}
 
-  std::ostringstream md;
+// The Markdown introduction: what each error, unit and statistic means.
+void WriteStatsIntro(const DetectorStatsReport& report, std::ostream& md) {
+  const DetectorStatsOptions& o = report.options;
   md << "# Detector statistics: " << report.experiment << "\n\n"
      << "Written by `handbench detector-stats` from `" << report.config_path
      << "` (docs/metrics.md \"Detector statistics\"). Errors per detection: `agreement` = "
@@ -263,29 +265,32 @@ std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
      << ". rho = Spearman(confidence, error); AUROC of confidence for not-gross vs gross "
         "(1 = confidence separates them perfectly, 0.5 = not at all). Runs: consecutive "
         "frames of one (camera, keypoint) with a gross error.\n\n";
-  auto table = [&](bool pooled) {
-    md << "| trial | detector | errors | unit | n | rho | AUROC | gross | gross with conf >= "
-       << FormatDouble(o.confident_threshold)
-       << " | median | p90 | mean run (frames) | mean run (s) | gross in runs >= 2 | >= 5 |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const DetectorStatsRow& r : report.rows) {
-      if ((r.trial == "(all)") != pooled) continue;
-      const ConfidenceErrorStats& s = r.stats;
-      const int d = r.unit == "px" ? 2 : 4;
-      md << "| " << r.trial << " | " << r.detector << " | " << r.errors << " | " << r.unit
-         << " | " << s.n << " | " << Md(s.spearman, 3) << " | " << Md(s.auroc_gross, 3) << " | "
-         << Md(100 * s.gross_share, 1) << "% | " << Md(100 * s.gross_confident_share, 1)
-         << "% | " << Md(s.error_median, d) << " | " << Md(s.error_p90, d) << " | "
-         << Md(r.runs.mean_run_frames, 2) << " | " << Md(r.runs.mean_run_frames / r.fps_hz, 3)
-         << " | " << Md(100 * r.runs.share_in_runs_ge2, 1) << "% | "
-         << Md(100 * r.runs.share_in_runs_ge5, 1) << "% |\n";
-    }
-    md << "\n";
-  };
-  md << "## Pooled over trials\n\n";
-  table(true);
-  md << "## Per trial\n\n";
-  table(false);
+}
+
+// The summary table of the pooled rows (pooled) or of the per-trial rows.
+void WriteStatsTable(const DetectorStatsReport& report, bool pooled, std::ostream& md) {
+  const DetectorStatsOptions& o = report.options;
+  md << "| trial | detector | errors | unit | n | rho | AUROC | gross | gross with conf >= "
+     << FormatDouble(o.confident_threshold)
+     << " | median | p90 | mean run (frames) | mean run (s) | gross in runs >= 2 | >= 5 |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const DetectorStatsRow& r : report.rows) {
+    if ((r.trial == "(all)") != pooled) continue;
+    const ConfidenceErrorStats& s = r.stats;
+    const int d = r.unit == "px" ? 2 : 4;
+    md << "| " << r.trial << " | " << r.detector << " | " << r.errors << " | " << r.unit
+       << " | " << s.n << " | " << Md(s.spearman, 3) << " | " << Md(s.auroc_gross, 3) << " | "
+       << Md(100 * s.gross_share, 1) << "% | " << Md(100 * s.gross_confident_share, 1)
+       << "% | " << Md(s.error_median, d) << " | " << Md(s.error_p90, d) << " | "
+       << Md(r.runs.mean_run_frames, 2) << " | " << Md(r.runs.mean_run_frames / r.fps_hz, 3)
+       << " | " << Md(100 * r.runs.share_in_runs_ge2, 1) << "% | "
+       << Md(100 * r.runs.share_in_runs_ge5, 1) << "% |\n";
+  }
+  md << "\n";
+}
+
+// The pooled error quantiles per confidence decile.
+void WriteDecileTable(const DetectorStatsReport& report, std::ostream& md) {
   md << "## Error quantiles per confidence decile (pooled)\n\n"
      << "Equal-count bins of the detections sorted by confidence; confidence = the bin's "
         "median; errors in the row's unit.\n\n"
@@ -302,6 +307,10 @@ std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
          << Md(100 * b.gross_share, 1) << "% |\n";
     }
   }
+}
+
+// The pooled run-length histograms of gross errors and the view sizes.
+void WriteRunsAndViewSizes(const DetectorStatsReport& report, std::ostream& md) {
   md << "\n## Run lengths of gross errors (pooled)\n\n"
      << "Runs per length in frames (10 = 10 or more); a frame without an error (no detection "
         "or no reference) ends a run.\n\n"
@@ -321,13 +330,32 @@ std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
     for (size_t c = 0; c < v.cameras.size(); ++c)
       md << "| " << v.trial << " | " << v.detector << " | " << v.cameras[c] << " | "
          << Md(v.size_px[c], 1) << " |\n";
+}
+
+}  // namespace
+
+std::vector<std::string> WriteDetectorStats(const DetectorStatsReport& report,
+                                            const std::string& out_dir) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) HB_THROW(out_dir, ": cannot create output directory: ", ec.message());
+  std::string csv, bins;
+  StatsCsv(report, &csv, &bins);
+  std::ostringstream md;
+  WriteStatsIntro(report, md);
+  md << "## Pooled over trials\n\n";
+  WriteStatsTable(report, true, md);
+  md << "## Per trial\n\n";
+  WriteStatsTable(report, false, md);
+  WriteDecileTable(report, md);
+  WriteRunsAndViewSizes(report, md);
 
   const std::vector<std::string> paths = {out_dir + "/detector_stats.md",
                                           out_dir + "/detector_stats.csv",
                                           out_dir + "/detector_stats_bins.csv"};
   WriteTextFileAtomically(paths[0], md.str());
-  WriteTextFileAtomically(paths[1], csv.str());
-  WriteTextFileAtomically(paths[2], bins.str());
+  WriteTextFileAtomically(paths[1], csv);
+  WriteTextFileAtomically(paths[2], bins);
   return paths;
 }
 

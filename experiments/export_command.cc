@@ -135,6 +135,152 @@ void WriteMot(const MotCoordinates& coordinates, const std::vector<double>& time
   WriteTextFileAtomically(path, out.str());
 }
 
+namespace {
+
+void LogWrote(std::ostream& log, const std::string& path) { log << "wrote " << path << "\n"; }
+
+// Frame times: the trial's detections carry them (empty when none do).
+std::vector<double> TrialTimes(const Trial& trial) {
+  for (const auto& [name, obs] : trial.observations)
+    if (!obs.timestamps_s().empty()) return obs.timestamps_s();
+  return {};
+}
+
+// The ground truth's keypoints (.trc) and coordinates (.mot) into trial_dir.
+void ExportGroundTruth(const Trial& trial, const std::vector<double>& trial_times,
+                       const fs::path& trial_dir, const std::string& where,
+                       const ExportOptions& options, std::ostream& log) {
+  const GroundTruth& gt = *trial.ground_truth;
+  const int num_frames = gt.keypoints_in_world.num_frames();
+  if (static_cast<int>(trial_times.size()) != num_frames)
+    HB_THROW(where, ": ground truth has ", num_frames, " frames, the detections ",
+             trial_times.size(), " timestamps");
+  fs::create_directories(trial_dir);
+  if (Wants(options, "trc")) {
+    const std::string path = (trial_dir / "ground_truth.trc").string();
+    WriteTrcFile(gt.keypoints_in_world, trial.keypoints, trial_times, options, path);
+    LogWrote(log, path);
+  }
+  if (Wants(options, "mot") && !gt.joint_names.empty()) {
+    const std::string path = (trial_dir / "ground_truth.mot").string();
+    if (gt.joint_kinds.size() != gt.joint_names.size())
+      HB_THROW(where, ": ground truth has no coordinate kinds (a file from before they were "
+                      "stored); cannot tell angles from lengths");
+    std::vector<std::string> left_out;
+    WriteMot({gt.joint_names, gt.joint_kinds, {}, gt.joint_angles}, trial_times, "Coordinates",
+             path, &left_out);
+    LogWrote(log, path);
+    for (const std::string& l : left_out) log << "  left out " << l << "\n";
+  }
+}
+
+// One CSV row per frame and keypoint of a reconstruction; `prefix` holds its
+// trial, detector and method fields.
+void WriteCsvRows(const Reconstruction& r, const KeypointSet& keypoints,
+                  const std::vector<double>& times, const std::string& prefix, std::ostream& csv) {
+  const int num_frames = r.keypoints_in_world.num_frames();
+  const int num_points = r.keypoints_in_world.num_points();
+  for (int t = 0; t < num_frames; ++t)
+    for (int j = 0; j < num_points; ++j) {
+      const Eigen::Vector3d p = r.keypoints_in_world.at(t, j);
+      csv << prefix << t << "," << times[t] << "," << CsvField(keypoints.Name(j));
+      for (int k = 0; k < 3; ++k) {
+        csv << ",";
+        if (std::isfinite(p[k])) csv << p[k];
+      }
+      csv << "," << PointStatusName(r.status(t, j)) << ",";
+      if (!r.point_confidence.empty())
+        csv << r.point_confidence[static_cast<size_t>(t) * num_points + j];
+      csv << "\n";
+    }
+}
+
+// Which reconstruction of a trial is exported.
+struct ReconstructionId {
+  const std::string& trial;
+  const std::string& detector;
+  const std::string& method;
+};
+
+// One reconstruction: .trc and .mot under trial_dir/<detector>/, rows of the CSV.
+void ExportReconstruction(const Reconstruction& r, const Trial& trial, const ReconstructionId& id,
+                          const std::vector<double>& times, const fs::path& trial_dir,
+                          const std::string& where, const ExportOptions& options,
+                          std::ostream& csv, std::ostream& log) {
+  const std::string rwhere = StrCat(where, ", detector ", id.detector, ", method ", id.method);
+  const int num_frames = r.keypoints_in_world.num_frames();
+  const int num_points = r.keypoints_in_world.num_points();
+  if (static_cast<int>(times.size()) != num_frames)
+    HB_THROW(rwhere, ": ", num_frames, " reconstructed frames, the detections have ",
+             times.size(), " timestamps");
+  if (num_points != trial.keypoints.size())
+    HB_THROW(rwhere, ": ", num_points, " reconstructed points, the trial has ",
+             trial.keypoints.size(), " keypoints");
+  const fs::path dir = trial_dir / FileNamePart(id.detector);
+  if (Wants(options, "trc") || (Wants(options, "mot") && !r.joint_names.empty()))
+    fs::create_directories(dir);
+  if (Wants(options, "trc")) {
+    const std::string path = (dir / (FileNamePart(id.method) + ".trc")).string();
+    WriteTrcFile(r.keypoints_in_world, trial.keypoints, times, options, path);
+    LogWrote(log, path);
+  }
+  if (Wants(options, "mot") && !r.joint_names.empty()) {
+    if (r.joint_kinds.size() != r.joint_names.size())
+      HB_THROW(rwhere, ": no coordinate kinds (a file from before they were stored); "
+                       "cannot tell angles from lengths");
+    const std::string path = (dir / (FileNamePart(id.method) + ".mot")).string();
+    std::vector<std::string> left_out;
+    WriteMot({r.joint_names, r.joint_kinds, r.joint_determinacy, r.joint_angles}, times,
+             "Coordinates", path, &left_out);
+    LogWrote(log, path);
+    for (const std::string& l : left_out) log << "  left out " << l << "\n";
+  }
+  if (Wants(options, "csv")) {
+    const std::string prefix =
+        StrCat(CsvField(id.trial), ",", CsvField(id.detector), ",", CsvField(id.method), ",");
+    WriteCsvRows(r, trial.keypoints, times, prefix, csv);
+  }
+}
+
+// Every selected reconstruction of one trial (and its ground truth when no
+// detector or method is selected); returns how many reconstructions.
+int ExportTrial(const ResultFile& file, const std::string& results_path,
+                const std::string& trial_id, const std::string& out_dir,
+                const ExportOptions& options, std::ostream& csv, std::ostream& log) {
+  const Trial trial = file.ReadTrial(trial_id);
+  const fs::path trial_dir = fs::path(out_dir) / FileNamePart(trial_id);
+  const std::string where = StrCat(results_path, ": trial ", trial_id);
+  const std::vector<double> trial_times = TrialTimes(trial);
+  if (trial.ground_truth && options.detector.empty() && options.method.empty())
+    ExportGroundTruth(trial, trial_times, trial_dir, where, options, log);
+
+  int reconstructions = 0;
+  const std::vector<std::string> detectors =
+      Select(file.Detectors(trial_id), options.detector, "detector", where);
+  for (const std::string& detector : detectors) {
+    const std::vector<std::string> all_methods = file.Methods(trial_id, detector);
+    if (!options.method.empty() &&
+        std::find(all_methods.begin(), all_methods.end(), options.method) == all_methods.end())
+      continue;  // this detector has no result of the method (e.g. it failed)
+    const std::vector<std::string> methods =
+        options.method.empty() ? all_methods : std::vector<std::string>{options.method};
+    const auto obs = trial.observations.find(detector);
+    const std::vector<double>& times =
+        obs != trial.observations.end() && !obs->second.timestamps_s().empty()
+            ? obs->second.timestamps_s()
+            : trial_times;
+    for (const std::string& method : methods) {
+      const Reconstruction r = file.ReadReconstruction(trial_id, detector, method);
+      ++reconstructions;
+      ExportReconstruction(r, trial, {trial_id, detector, method}, times, trial_dir, where,
+                           options, csv, log);
+    }
+  }
+  return reconstructions;
+}
+
+}  // namespace
+
 void ExportResults(const std::string& results_path, const std::string& out_dir,
                    const ExportOptions& options, std::ostream& log) {
   CheckOptions(options);
@@ -165,110 +311,8 @@ void ExportResults(const std::string& results_path, const std::string& out_dir,
     }
   } remove_tmp{csv_tmp};
   int reconstructions = 0;
-  auto wrote = [&](const std::string& path) { log << "wrote " << path << "\n"; };
-
-  for (const std::string& trial_id : trial_ids) {
-    const Trial trial = file.ReadTrial(trial_id);
-    const fs::path trial_dir = fs::path(out_dir) / FileNamePart(trial_id);
-    const std::string where = StrCat(results_path, ": trial ", trial_id);
-    // Frame times: the trial's detections carry them.
-    std::vector<double> trial_times;
-    for (const auto& [name, obs] : trial.observations)
-      if (!obs.timestamps_s().empty()) {
-        trial_times = obs.timestamps_s();
-        break;
-      }
-
-    if (trial.ground_truth && options.detector.empty() && options.method.empty()) {
-      const GroundTruth& gt = *trial.ground_truth;
-      const int num_frames = gt.keypoints_in_world.num_frames();
-      if (static_cast<int>(trial_times.size()) != num_frames)
-        HB_THROW(where, ": ground truth has ", num_frames, " frames, the detections ",
-                 trial_times.size(), " timestamps");
-      fs::create_directories(trial_dir);
-      if (Wants(options, "trc")) {
-        const std::string path = (trial_dir / "ground_truth.trc").string();
-        WriteTrcFile(gt.keypoints_in_world, trial.keypoints, trial_times, options, path);
-        wrote(path);
-      }
-      if (Wants(options, "mot") && !gt.joint_names.empty()) {
-        const std::string path = (trial_dir / "ground_truth.mot").string();
-        if (gt.joint_kinds.size() != gt.joint_names.size())
-          HB_THROW(where, ": ground truth has no coordinate kinds (a file from before they were "
-                          "stored); cannot tell angles from lengths");
-        std::vector<std::string> left_out;
-        WriteMot({gt.joint_names, gt.joint_kinds, {}, gt.joint_angles}, trial_times, "Coordinates",
-                 path, &left_out);
-        wrote(path);
-        for (const std::string& l : left_out) log << "  left out " << l << "\n";
-      }
-    }
-
-    const std::vector<std::string> detectors =
-        Select(file.Detectors(trial_id), options.detector, "detector", where);
-    for (const std::string& detector : detectors) {
-      const std::vector<std::string> all_methods = file.Methods(trial_id, detector);
-      if (!options.method.empty() &&
-          std::find(all_methods.begin(), all_methods.end(), options.method) == all_methods.end())
-        continue;  // this detector has no result of the method (e.g. it failed)
-      const std::vector<std::string> methods =
-          options.method.empty() ? all_methods : std::vector<std::string>{options.method};
-      const auto obs = trial.observations.find(detector);
-      const std::vector<double>& times =
-          obs != trial.observations.end() && !obs->second.timestamps_s().empty()
-              ? obs->second.timestamps_s()
-              : trial_times;
-      for (const std::string& method : methods) {
-        const Reconstruction r = file.ReadReconstruction(trial_id, detector, method);
-        ++reconstructions;
-        const std::string rwhere = StrCat(where, ", detector ", detector, ", method ", method);
-        const int num_frames = r.keypoints_in_world.num_frames();
-        const int num_points = r.keypoints_in_world.num_points();
-        if (static_cast<int>(times.size()) != num_frames)
-          HB_THROW(rwhere, ": ", num_frames, " reconstructed frames, the detections have ",
-                   times.size(), " timestamps");
-        if (num_points != trial.keypoints.size())
-          HB_THROW(rwhere, ": ", num_points, " reconstructed points, the trial has ",
-                   trial.keypoints.size(), " keypoints");
-        const fs::path dir = trial_dir / FileNamePart(detector);
-        if (Wants(options, "trc") || (Wants(options, "mot") && !r.joint_names.empty()))
-          fs::create_directories(dir);
-        if (Wants(options, "trc")) {
-          const std::string path = (dir / (FileNamePart(method) + ".trc")).string();
-          WriteTrcFile(r.keypoints_in_world, trial.keypoints, times, options, path);
-          wrote(path);
-        }
-        if (Wants(options, "mot") && !r.joint_names.empty()) {
-          if (r.joint_kinds.size() != r.joint_names.size())
-            HB_THROW(rwhere, ": no coordinate kinds (a file from before they were stored); "
-                             "cannot tell angles from lengths");
-          const std::string path = (dir / (FileNamePart(method) + ".mot")).string();
-          std::vector<std::string> left_out;
-          WriteMot({r.joint_names, r.joint_kinds, r.joint_determinacy, r.joint_angles}, times,
-                   "Coordinates", path, &left_out);
-          wrote(path);
-          for (const std::string& l : left_out) log << "  left out " << l << "\n";
-        }
-        if (Wants(options, "csv")) {
-          const std::string prefix =
-              StrCat(CsvField(trial_id), ",", CsvField(detector), ",", CsvField(method), ",");
-          for (int t = 0; t < num_frames; ++t)
-            for (int j = 0; j < num_points; ++j) {
-              const Eigen::Vector3d p = r.keypoints_in_world.at(t, j);
-              csv << prefix << t << "," << times[t] << "," << CsvField(trial.keypoints.Name(j));
-              for (int k = 0; k < 3; ++k) {
-                csv << ",";
-                if (std::isfinite(p[k])) csv << p[k];
-              }
-              csv << "," << PointStatusName(r.status(t, j)) << ",";
-              if (!r.point_confidence.empty())
-                csv << r.point_confidence[static_cast<size_t>(t) * num_points + j];
-              csv << "\n";
-            }
-        }
-      }
-    }
-  }
+  for (const std::string& trial_id : trial_ids)
+    reconstructions += ExportTrial(file, results_path, trial_id, out_dir, options, csv, log);
   if (reconstructions == 0)
     HB_THROW(results_path, ": nothing to export: no reconstructions",
              options.method.empty() ? "" : StrCat(" of method '", options.method, "'"),
@@ -279,7 +323,7 @@ void ExportResults(const std::string& results_path, const std::string& out_dir,
     fs::rename(csv_tmp, csv_path, ec);
     if (ec) HB_THROW(csv_path, ": cannot move into place: ", ec.message());
     remove_tmp.keep = true;
-    wrote(csv_path);
+    LogWrote(log, csv_path);
   }
 }
 

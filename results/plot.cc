@@ -228,11 +228,9 @@ std::vector<std::pair<size_t, size_t>> FiniteRuns(const Series& s, bool band) {
   return runs;
 }
 
-void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
+// Grid lines, ticks and tick labels.
+void DrawGrid(Painter* painter, const PanelLayout& L) {
   cairo_t* cr = painter->cr();
-  const double bw = L.right_px - L.left_px;
-  const double bh = L.bottom_px - L.top_px;
-  // Grid lines and ticks.
   cairo_set_line_width(cr, 1);
   const double xstep = L.x_ticks.size() > 1 ? L.x_ticks[1] - L.x_ticks[0] : 1;
   const double ystep = L.y_ticks.size() > 1 ? L.y_ticks[1] - L.y_ticks[0] : 1;
@@ -260,29 +258,31 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
     cairo_stroke(cr);
     painter->Text(TickLabel(t, ystep), L.left_px - 8, py, kTickPx, HAlign::kRight, VAlign::kMiddle);
   }
+}
 
-  // Heat map, bands, then lines, clipped to the axes box.
-  cairo_save(cr);
-  cairo_rectangle(cr, L.left_px, L.top_px, bw, bh);
-  cairo_clip(cr);
-  if (const HeatMap& h = panel.heat_map; !h.values.empty()) {
-    const double dx = (h.x_max - h.x_min) / (h.nx - 1), dy = (h.y_max - h.y_min) / (h.ny - 1);
-    for (int j = 0; j < h.ny; ++j)
-      for (int i = 0; i < h.nx; ++i) {
-        const double v = h.values[static_cast<size_t>(j) * h.nx + i];
-        if (!std::isfinite(v)) continue;
-        const double x0 = std::max(h.x_min, h.x_min + (i - 0.5) * dx);
-        const double x1 = std::min(h.x_max, h.x_min + (i + 0.5) * dx);
-        const double y0 = std::max(h.y_min, h.y_min + (j - 0.5) * dy);
-        const double y1 = std::min(h.y_max, h.y_min + (j + 0.5) * dy);
-        const Color c = ViridisColor((v - h.v_min) / (h.v_max - h.v_min));
-        const double px0 = std::round(L.PixelX(x0)), px1 = std::round(L.PixelX(x1));
-        const double py0 = std::round(L.PixelY(y1)), py1 = std::round(L.PixelY(y0));
-        cairo_rectangle(cr, px0, py0, px1 - px0, py1 - py0);
-        cairo_set_source_rgb(cr, c.r, c.g, c.b);
-        cairo_fill(cr);
-      }
-  }
+// The heat map's cells (the caller clips to the axes box).
+void DrawHeatMap(cairo_t* cr, const HeatMap& h, const PanelLayout& L) {
+  if (h.values.empty()) return;
+  const double dx = (h.x_max - h.x_min) / (h.nx - 1), dy = (h.y_max - h.y_min) / (h.ny - 1);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) {
+      const double v = h.values[static_cast<size_t>(j) * h.nx + i];
+      if (!std::isfinite(v)) continue;
+      const double x0 = std::max(h.x_min, h.x_min + (i - 0.5) * dx);
+      const double x1 = std::min(h.x_max, h.x_min + (i + 0.5) * dx);
+      const double y0 = std::max(h.y_min, h.y_min + (j - 0.5) * dy);
+      const double y1 = std::min(h.y_max, h.y_min + (j + 0.5) * dy);
+      const Color c = ViridisColor((v - h.v_min) / (h.v_max - h.v_min));
+      const double px0 = std::round(L.PixelX(x0)), px1 = std::round(L.PixelX(x1));
+      const double py0 = std::round(L.PixelY(y1)), py1 = std::round(L.PixelY(y0));
+      cairo_rectangle(cr, px0, py0, px1 - px0, py1 - py0);
+      cairo_set_source_rgb(cr, c.r, c.g, c.b);
+      cairo_fill(cr);
+    }
+}
+
+// The series' bands (the caller clips to the axes box).
+void DrawBands(cairo_t* cr, const Panel& panel, const PanelLayout& L) {
   for (const Series& s : panel.series) {
     if (s.band_lower.empty()) continue;
     for (const auto& [b, e] : FiniteRuns(s, true)) {
@@ -294,6 +294,10 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
       cairo_fill(cr);
     }
   }
+}
+
+// The series' lines and markers (the caller clips to the axes box).
+void DrawLines(cairo_t* cr, const Panel& panel, const PanelLayout& L) {
   for (const Series& s : panel.series) {
     cairo_set_source_rgb(cr, s.color.r, s.color.g, s.color.b);
     cairo_set_line_width(cr, s.line_width_px);
@@ -314,8 +318,13 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
     }
     cairo_set_dash(cr, dash, 0, 0);
   }
-  cairo_restore(cr);
+}
 
+// The axes box, the axis labels, the title and the notes.
+void DrawFrameAndLabels(Painter* painter, const Panel& panel, const PanelLayout& L) {
+  cairo_t* cr = painter->cr();
+  const double bw = L.right_px - L.left_px;
+  const double bh = L.bottom_px - L.top_px;
   // Axes box.
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
   cairo_set_line_width(cr, 1);
@@ -334,8 +343,11 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
     painter->Text(L.note_lines[i], L.left_px, L.bottom_px + 54 + i * kNoteLinePx, kNoteFontPx,
                   HAlign::kLeft, VAlign::kBaseline, false, false, {0.4, 0.4, 0.4});
   }
+}
 
-  // Legend.
+// The legend of the labelled series (none with legend "none").
+void DrawLegend(Painter* painter, const Panel& panel, const PanelLayout& L) {
+  cairo_t* cr = painter->cr();
   std::vector<const Series*> entries;
   for (const Series& s : panel.series) {
     if (!s.label.empty()) entries.push_back(&s);
@@ -374,6 +386,21 @@ void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
     cairo_set_dash(cr, dash, 0, 0);
     painter->Text(s.label, x0 + 44, yc, kLegendPx, HAlign::kLeft, VAlign::kMiddle);
   }
+}
+
+void DrawPanel(Painter* painter, const Panel& panel, const PanelLayout& L) {
+  cairo_t* cr = painter->cr();
+  DrawGrid(painter, L);
+  // Heat map, bands, then lines, clipped to the axes box.
+  cairo_save(cr);
+  cairo_rectangle(cr, L.left_px, L.top_px, L.right_px - L.left_px, L.bottom_px - L.top_px);
+  cairo_clip(cr);
+  DrawHeatMap(cr, panel.heat_map, L);
+  DrawBands(cr, panel, L);
+  DrawLines(cr, panel, L);
+  cairo_restore(cr);
+  DrawFrameAndLabels(painter, panel, L);
+  DrawLegend(painter, panel, L);
 }
 
 void Draw(cairo_t* cr, const Figure& figure, std::vector<TextItem>* texts) {

@@ -374,30 +374,36 @@ int Motion::CoordinateIndex(const std::string& name) const {
 
 namespace {
 
-// The sampler shared by the library tasks and user key poses. `strict`:
-// every name in the key poses must be a coordinate (user key poses); library
-// tasks ignore joints the model does not have.
-Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_poses,
-              const std::vector<std::string>& names, const JointLimits& limits,
-              const ThoraxPose& thorax, bool strict, const std::string& what) {
-  options.Check();
-  if (key_poses.empty()) HB_THROW(what, ": no key poses");
-  const int Q = static_cast<int>(names.size());
-  const int K = static_cast<int>(key_poses.size());
-
-  // Classify the coordinates.
+// What each coordinate is to the sampler: the root (follows the thorax pose)
+// or a joint of the limits.
+struct CoordinateClasses {
   enum class Kind { kRoot, kJoint };
-  std::vector<Kind> kind(Q);
-  std::vector<int> root_component(Q, -1);
-  std::map<std::string, int> index;
+  std::vector<Kind> kind;              // [Q]
+  std::vector<int> root_component;     // [Q] 0..5 (tx ty tz rx ry rz) for the root, else -1
+  std::map<std::string, int> index;    // coordinate name -> q
+  bool AngularJoint(int q, const std::vector<std::string>& names, const JointLimits& limits) const {
+    return kind[q] == Kind::kJoint && limits.ranges.at(names[q]).angular;
+  }
+};
+
+// Classifies the coordinates; throws for a name listed twice, a dependent
+// joint or a name the limits do not know.
+CoordinateClasses ClassifyCoordinates(const std::vector<std::string>& names,
+                                      const JointLimits& limits, const std::string& what) {
+  using Kind = CoordinateClasses::Kind;
+  const int Q = static_cast<int>(names.size());
+  CoordinateClasses classes;
+  classes.kind.resize(Q);
+  classes.root_component.assign(Q, -1);
   for (int q = 0; q < Q; ++q) {
-    if (!index.emplace(names[q], q).second) HB_THROW(what, ": coordinate '", names[q], "' listed twice");
+    if (!classes.index.emplace(names[q], q).second)
+      HB_THROW(what, ": coordinate '", names[q], "' listed twice");
     int c = -1;
     if (IsRootCoordinate(names[q], limits.root_joint, &c)) {
-      kind[q] = Kind::kRoot;
-      root_component[q] = c;
+      classes.kind[q] = Kind::kRoot;
+      classes.root_component[q] = c;
     } else if (limits.ranges.count(names[q])) {
-      kind[q] = Kind::kJoint;
+      classes.kind[q] = Kind::kJoint;
     } else if (limits.dependent.count(names[q])) {
       HB_THROW(what, ": coordinate '", names[q],
                "' is a dependent joint (set by its joint equality); it has no coordinate");
@@ -409,20 +415,62 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
       HB_THROW(what, ": ", UnknownNameMessage("coordinate", names[q], known));
     }
   }
+  return classes;
+}
 
-  // Key times strictly increasing, within [0, duration].
-  for (int k = 0; k < K; ++k) {
+// Key times strictly increasing, within [0, duration].
+void CheckKeyTimes(const std::vector<KeyPose>& key_poses, double duration_s,
+                   const std::string& what) {
+  for (size_t k = 0; k < key_poses.size(); ++k) {
     const double t = key_poses[k].time_s;
-    if (!(t >= 0 && t <= options.duration_s))
+    if (!(t >= 0 && t <= duration_s))
       HB_THROW(what, ": key pose ", k, " at t = ", t, " s is outside [0, duration_s = ",
-               options.duration_s, "]");
+               duration_s, "]");
     if (k > 0 && !(t > key_poses[k - 1].time_s))
       HB_THROW(what, ": key pose ", k, " at t = ", t,
                " s does not come after key pose ", k - 1, " at t = ", key_poses[k - 1].time_s,
                " s (times must increase strictly)");
   }
+}
 
-  // Raw key values [K][Q]: the rest pose, then each key carries the previous.
+// The raw key values [K][Q] and, per key and coordinate, whether the key
+// changes the value (always at key 0).
+struct RawKeys {
+  std::vector<std::vector<double>> values;
+  std::vector<std::vector<bool>> changed;
+};
+
+// A key pose's value of `name` (coordinate q), checked: not the root, finite,
+// within the joint's range.
+void CheckKeyValue(const std::string& name, double v, int k, const KeyPose& key,
+                   const CoordinateClasses& classes, int q, const JointLimits& limits,
+                   const std::string& what) {
+  if (classes.kind[q] == CoordinateClasses::Kind::kRoot)
+    HB_THROW(what, ": key pose ", k, " sets the root coordinate '", name,
+             "'; the root follows the thorax pose");
+  if (!std::isfinite(v))
+    HB_THROW(what, ": key pose ", k, " (t = ", key.time_s, " s): ", name, " = ", v,
+             " is not finite");
+  const JointRange& r = limits.ranges.at(name);
+  if (r.limited && (v < r.lower || v > r.upper)) {
+    const bool below = v < r.lower;
+    const bool ang = r.angular;
+    HB_THROW(what, ": key pose ", k, " (t = ", key.time_s, " s): ", name, " = ",
+             ang ? Deg(v) : FormatDouble(v), ang ? " deg" : " m", " is ",
+             below ? "below its lower" : "above its upper", " limit ",
+             ang ? Deg(below ? r.lower : r.upper) : FormatDouble(below ? r.lower : r.upper),
+             ang ? " deg" : " m", " (joint range ", ang ? Deg(r.lower) : FormatDouble(r.lower),
+             " .. ", ang ? Deg(r.upper) : FormatDouble(r.upper), ")");
+  }
+}
+
+// Raw key values: the rest pose (the root at the thorax pose), then each key
+// carries the previous.
+RawKeys RawKeyValues(const std::vector<KeyPose>& key_poses, const std::vector<std::string>& names,
+                     const CoordinateClasses& classes, const JointLimits& limits,
+                     const ThoraxPose& thorax, bool strict, const std::string& what) {
+  const int Q = static_cast<int>(names.size());
+  const int K = static_cast<int>(key_poses.size());
   Eigen::Vector3d root_rotvec = Eigen::Vector3d::Zero();
   {
     const Eigen::AngleAxisd aa(thorax.world_from_thorax.normalized());
@@ -430,73 +478,67 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
   }
   std::vector<double> current(Q, 0.0);
   for (int q = 0; q < Q; ++q) {
-    if (kind[q] == Kind::kRoot) {
-      const int c = root_component[q];
+    if (classes.kind[q] == CoordinateClasses::Kind::kRoot) {
+      const int c = classes.root_component[q];
       current[q] = c < 3 ? thorax.position_m[c] : root_rotvec[c - 3];
     }
   }
   // Coordinates the keys do not set start at the library's rest pose.
   for (const auto& [name, v] : RestPose()) {
-    auto it = index.find(name);
-    if (it != index.end()) current[it->second] = v;
+    auto it = classes.index.find(name);
+    if (it != classes.index.end()) current[it->second] = v;
   }
-  std::vector<std::vector<double>> raw(K);
-  std::vector<std::vector<bool>> changed(K, std::vector<bool>(Q, false));
+  RawKeys raw;
+  raw.values.resize(K);
+  raw.changed.assign(K, std::vector<bool>(Q, false));
   for (int k = 0; k < K; ++k) {
     for (const auto& [name, v] : key_poses[k].values) {
-      auto it = index.find(name);
-      if (it == index.end()) {
+      auto it = classes.index.find(name);
+      if (it == classes.index.end()) {
         if (!strict) continue;
         HB_THROW(what, ": key pose ", k, " (t = ", key_poses[k].time_s, " s) sets '", name,
                  "', which is not among the coordinates (", Join(names, ", "), ")");
       }
       const int q = it->second;
-      if (kind[q] == Kind::kRoot)
-        HB_THROW(what, ": key pose ", k, " sets the root coordinate '", name,
-                 "'; the root follows the thorax pose");
-      if (!std::isfinite(v))
-        HB_THROW(what, ": key pose ", k, " (t = ", key_poses[k].time_s, " s): ", name, " = ", v,
-                 " is not finite");
-      const JointRange& r = limits.ranges.at(name);
-      if (r.limited && (v < r.lower || v > r.upper)) {
-        const bool below = v < r.lower;
-        const bool ang = r.angular;
-        HB_THROW(what, ": key pose ", k, " (t = ", key_poses[k].time_s, " s): ", name, " = ",
-                 ang ? Deg(v) : FormatDouble(v), ang ? " deg" : " m", " is ",
-                 below ? "below its lower" : "above its upper", " limit ",
-                 ang ? Deg(below ? r.lower : r.upper) : FormatDouble(below ? r.lower : r.upper),
-                 ang ? " deg" : " m", " (joint range ", ang ? Deg(r.lower) : FormatDouble(r.lower),
-                 " .. ", ang ? Deg(r.upper) : FormatDouble(r.upper), ")");
-      }
-      if (k == 0 || v != current[q]) changed[k][q] = true;
+      CheckKeyValue(name, v, k, key_poses[k], classes, q, limits, what);
+      if (k == 0 || v != current[q]) raw.changed[k][q] = true;
       current[q] = v;
     }
-    raw[k] = current;
+    raw.values[k] = current;
   }
+  return raw;
+}
 
-  Motion motion;
-  motion.task = options.task;
-  motion.fps_hz = options.fps_hz;
-  motion.coordinate_names = names;
-
-  // Per-trial variability: a coordinate gets fresh noise at the key poses
-  // where its raw value changes, so holds stay holds and a hand shape keeps
-  // its perturbation while the forearm turns. Streams are per coordinate
-  // name, so adding a coordinate does not change the others' numbers.
+// Per-trial variability: a coordinate gets fresh noise at the key poses
+// where its raw value changes, so holds stay holds and a hand shape keeps
+// its perturbation while the forearm turns. Streams are per coordinate
+// name, so adding a coordinate does not change the others' numbers.
+std::vector<std::vector<double>> PerturbedKeyValues(const MotionOptions& options,
+                                                    const RawKeys& raw,
+                                                    const std::vector<std::string>& names,
+                                                    const CoordinateClasses& classes,
+                                                    const JointLimits& limits) {
+  const int Q = static_cast<int>(names.size());
+  const int K = static_cast<int>(raw.values.size());
   const uint64_t pose_seed = DeriveSeed(options.seed, "motion_pose");
-  std::vector<std::vector<double>> keyv = raw;
+  std::vector<std::vector<double>> keyv = raw.values;
   const double pose_sd = DegToRad(options.pose_variability_deg);
   for (int q = 0; q < Q; ++q) {
-    if (kind[q] != Kind::kJoint || !limits.ranges.at(names[q]).angular) continue;
+    if (!classes.AngularJoint(q, names, limits)) continue;
     Rng rng(DeriveSeed(pose_seed, names[q]));
     double delta = 0;
     for (int k = 0; k < K; ++k) {
-      if (changed[k][q] || k == 0) delta = pose_sd > 0 ? rng.Normal(0, pose_sd) : 0;
-      keyv[k][q] = raw[k][q] + delta;
+      if (raw.changed[k][q] || k == 0) delta = pose_sd > 0 ? rng.Normal(0, pose_sd) : 0;
+      keyv[k][q] = raw.values[k][q] + delta;
     }
   }
+  return keyv;
+}
 
-  // Key-time jitter, bounded so that the order of the keys is kept.
+// Key-time jitter, bounded so that the order of the keys is kept.
+std::vector<double> JitteredKeyTimes(const MotionOptions& options,
+                                     const std::vector<KeyPose>& key_poses) {
+  const int K = static_cast<int>(key_poses.size());
   std::vector<double> key_t(K);
   for (int k = 0; k < K; ++k) key_t[k] = key_poses[k].time_s;
   if (options.timing_variability > 0) {
@@ -514,19 +556,24 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     }
     key_t = jittered;
   }
-  motion.key_times_s = key_t;
+  return key_t;
+}
 
-  // Tremor: per angular joint coordinate, three sinusoids of 8-12 Hz with
-  // random phases and weights summing to 1, times an amplitude in
-  // [0.5, 1] x tremor_amplitude: |tremor| <= tremor_amplitude.
-  struct Tremor {
-    double amplitude = 0;
-    double freq[3] = {0, 0, 0}, phase[3] = {0, 0, 0}, weight[3] = {0, 0, 0};
-  };
+// Tremor: per angular joint coordinate, three sinusoids of 8-12 Hz with
+// random phases and weights summing to 1, times an amplitude in
+// [0.5, 1] x tremor_amplitude: |tremor| <= tremor_amplitude.
+struct Tremor {
+  double amplitude = 0;
+  double freq[3] = {0, 0, 0}, phase[3] = {0, 0, 0}, weight[3] = {0, 0, 0};
+};
+
+std::vector<Tremor> DrawTremor(const MotionOptions& options, const std::vector<std::string>& names,
+                               const CoordinateClasses& classes, const JointLimits& limits) {
+  const int Q = static_cast<int>(names.size());
   std::vector<Tremor> tremor(Q);
   const uint64_t tremor_seed = DeriveSeed(options.seed, "motion_tremor");
   for (int q = 0; q < Q; ++q) {
-    if (kind[q] != Kind::kJoint || !limits.ranges.at(names[q]).angular) continue;
+    if (!classes.AngularJoint(q, names, limits)) continue;
     Rng rng(DeriveSeed(tremor_seed, names[q]));
     Tremor& tr = tremor[q];
     tr.amplitude = DegToRad(options.tremor_amplitude_deg) * rng.Uniform(0.5, 1.0);
@@ -539,11 +586,23 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     }
     for (double& w : tr.weight) w /= wsum;
   }
+  return tremor;
+}
 
-  // Clamp band per coordinate.
-  std::vector<double> lo(Q, -Rule::kInf), hi(Q, Rule::kInf);
+// Clamp band per coordinate (the joint range less the limit margin); a
+// warning for each raw key value inside the margin.
+void ClampBands(const MotionOptions& options, const RawKeys& raw,
+                const std::vector<std::string>& names, const CoordinateClasses& classes,
+                const JointLimits& limits, const std::string& what, std::vector<double>* lo_out,
+                std::vector<double>* hi_out, std::vector<std::string>* warnings) {
+  const int Q = static_cast<int>(names.size());
+  const int K = static_cast<int>(raw.values.size());
+  std::vector<double>& lo = *lo_out;
+  std::vector<double>& hi = *hi_out;
+  lo.assign(Q, -Rule::kInf);
+  hi.assign(Q, Rule::kInf);
   for (int q = 0; q < Q; ++q) {
-    if (kind[q] != Kind::kJoint) continue;
+    if (classes.kind[q] != CoordinateClasses::Kind::kJoint) continue;
     const JointRange& r = limits.ranges.at(names[q]);
     if (!r.limited) continue;
     const double margin = r.angular ? DegToRad(options.limit_margin_deg) : 0;
@@ -551,38 +610,49 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
     hi[q] = r.upper - margin;
     if (lo[q] > hi[q]) lo[q] = hi[q] = 0.5 * (r.lower + r.upper);
     for (int k = 0; k < K; ++k) {
-      if (raw[k][q] < lo[q] - 1e-12 || raw[k][q] > hi[q] + 1e-12) {
-        motion.warnings.push_back(StrCat(what, ": key pose ", k, ": ", names[q], " = ",
-                                         Deg(raw[k][q]), " deg lies within the limit margin (",
-                                         options.limit_margin_deg, " deg) and is clamped"));
+      const double v = raw.values[k][q];
+      if (v < lo[q] - 1e-12 || v > hi[q] + 1e-12) {
+        warnings->push_back(StrCat(what, ": key pose ", k, ": ", names[q], " = ", Deg(v),
+                                   " deg lies within the limit margin (",
+                                   options.limit_margin_deg, " deg) and is clamped"));
       }
     }
   }
+}
 
+// The frames: minimum-jerk interpolation between the (perturbed) keys at the
+// (jittered) key times, plus tremor, clamped; static_frame where the keys
+// around the frame are equal. Fills timestamps_s, values and static_frame.
+void SampleFrames(const MotionOptions& options, const std::vector<std::vector<double>>& keyv,
+                  const std::vector<double>& key_t, const std::vector<Tremor>& tremor,
+                  const std::vector<double>& lo, const std::vector<double>& hi,
+                  const std::string& what, Motion* motion) {
+  const int Q = static_cast<int>(tremor.size());
+  const int K = static_cast<int>(keyv.size());
   const double frames = options.duration_s * options.fps_hz;
   if (!(frames >= 0.5 && frames < 1e8))
     HB_THROW(what, ": duration_s * fps_hz = ", frames,
              " frames; a trial needs at least 1 and at most 1e8 frames");
   const int T = static_cast<int>(std::llround(frames));
-  motion.timestamps_s.resize(T);
-  motion.values.resize(static_cast<size_t>(T) * Q);
-  motion.static_frame.assign(T, 0);
+  motion->timestamps_s.resize(T);
+  motion->values.resize(static_cast<size_t>(T) * Q);
+  motion->static_frame.assign(T, 0);
   auto equal_keys = [&](int a, int b) { return keyv[a] == keyv[b]; };
   int seg = 0;
   for (int t = 0; t < T; ++t) {
     const double time = t / options.fps_hz;
-    motion.timestamps_s[t] = time;
+    motion->timestamps_s[t] = time;
     while (seg + 1 < K && time >= key_t[seg + 1]) ++seg;
-    double* row = &motion.values[static_cast<size_t>(t) * Q];
+    double* row = &motion->values[static_cast<size_t>(t) * Q];
     if (time < key_t[0] || seg + 1 >= K) {
       const int k = time < key_t[0] ? 0 : K - 1;
       for (int q = 0; q < Q; ++q) row[q] = keyv[k][q];
-      motion.static_frame[t] = 1;
+      motion->static_frame[t] = 1;
     } else {
       const double s = MinimumJerk((time - key_t[seg]) / (key_t[seg + 1] - key_t[seg]));
       for (int q = 0; q < Q; ++q)
         row[q] = keyv[seg][q] + (keyv[seg + 1][q] - keyv[seg][q]) * s;
-      motion.static_frame[t] = equal_keys(seg, seg + 1) ? 1 : 0;
+      motion->static_frame[t] = equal_keys(seg, seg + 1) ? 1 : 0;
     }
     for (int q = 0; q < Q; ++q) {
       const Tremor& tr = tremor[q];
@@ -595,6 +665,32 @@ Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_pose
       row[q] = std::clamp(row[q], lo[q], hi[q]);
     }
   }
+}
+
+// The sampler shared by the library tasks and user key poses. `strict`:
+// every name in the key poses must be a coordinate (user key poses); library
+// tasks ignore joints the model does not have.
+Motion Sample(const MotionOptions& options, const std::vector<KeyPose>& key_poses,
+              const std::vector<std::string>& names, const JointLimits& limits,
+              const ThoraxPose& thorax, bool strict, const std::string& what) {
+  options.Check();
+  if (key_poses.empty()) HB_THROW(what, ": no key poses");
+  const CoordinateClasses classes = ClassifyCoordinates(names, limits, what);
+  CheckKeyTimes(key_poses, options.duration_s, what);
+  const RawKeys raw = RawKeyValues(key_poses, names, classes, limits, thorax, strict, what);
+
+  Motion motion;
+  motion.task = options.task;
+  motion.fps_hz = options.fps_hz;
+  motion.coordinate_names = names;
+  const std::vector<std::vector<double>> keyv =
+      PerturbedKeyValues(options, raw, names, classes, limits);
+  const std::vector<double> key_t = JitteredKeyTimes(options, key_poses);
+  motion.key_times_s = key_t;
+  const std::vector<Tremor> tremor = DrawTremor(options, names, classes, limits);
+  std::vector<double> lo, hi;
+  ClampBands(options, raw, names, classes, limits, what, &lo, &hi, &motion.warnings);
+  SampleFrames(options, keyv, key_t, tremor, lo, hi, what, &motion);
   return motion;
 }
 
