@@ -131,6 +131,17 @@ std::vector<int> ResolveKeypoints(const KeypointSet& keypoints, const std::strin
   HB_THROW(UnknownNameMessage("keypoint_subset", subset, {"all", "hand"}));
 }
 
+const OptionFields<MetricKeypointOptions>& MetricKeypointOptions::Fields() {
+  using O = MetricKeypointOptions;
+  static const auto* f =
+      &(*new OptionFields<O>("MetricKeypointOptions"))
+           .Add("keypoint_subset", &O::keypoint_subset, "",
+                "keypoints evaluated: hand (the paper's 21) or all", Rule::OneOf({"hand", "all"}))
+           .Add("keypoint_names", &O::keypoint_names, "",
+                "explicit keypoints (overrides keypoint_subset when non-empty)");
+  return *f;
+}
+
 // ---------------------------------------------------------------------------
 // MetricsOptions
 // ---------------------------------------------------------------------------
@@ -159,10 +170,7 @@ const OptionFields<MetricsOptions>& MetricsOptions::Fields() {
            .Add("mpjpe_angle_model", &O::mpjpe_angle_model, "",
                 "pixel MPJPE angle: paper (fov / resolution) or focal_length (atan(error / f))",
                 Rule::OneOf({"paper", "focal_length"}))
-           .Add("keypoint_subset", &O::keypoint_subset, "",
-                "keypoints evaluated: hand (the paper's 21) or all", Rule::OneOf({"hand", "all"}))
-           .Add("keypoint_names", &O::keypoint_names, "",
-                "explicit keypoints (overrides keypoint_subset when non-empty)")
+           .AddGroup("", &O::keypoints, MetricKeypointOptions::Fields())
            .Add("held_out_camera", &O::held_out_camera, "",
                 "also fit without each camera and report GC on it")
            .Add("require_convergence", &O::require_convergence, "",
@@ -215,8 +223,7 @@ GeometricConsistencyOptions MetricsOptions::Gc() const {
   o.confidence_threshold = confidence_threshold;
   o.thresholds_px = gc_thresholds_px;
   o.curve_max_px = curve_max_px;
-  o.keypoint_subset = keypoint_subset;
-  o.keypoint_names = keypoint_names;
+  o.keypoints = keypoints;
   return o;
 }
 
@@ -225,8 +232,7 @@ PixelMpjpeOptions MetricsOptions::PixelMpjpe() const {
   o.confidence_threshold = confidence_threshold;
   o.confidence_inclusive = gc_convention == "authors_code" ? true : confidence_inclusive;
   o.angle_model = mpjpe_angle_model;
-  o.keypoint_subset = keypoint_subset;
-  o.keypoint_names = keypoint_names;
+  o.keypoints = keypoints;
   return o;
 }
 

@@ -87,6 +87,18 @@ struct PointCounts {
 std::vector<int> ResolveKeypoints(const KeypointSet& keypoints, const std::string& subset,
                                   const std::vector<std::string>& names);
 
+// The keypoints a 2D metric evaluates: one group of fields, shared (through
+// OptionFields::AddGroup, same YAML keys) by GeometricConsistencyOptions,
+// PixelMpjpeOptions and the experiment's MetricsOptions, which hands it on.
+struct MetricKeypointOptions {
+  // "hand" (default, the paper's 21 hand points) or "all"; keypoint_names
+  // overrides when non-empty. See ResolveKeypoints.
+  std::string keypoint_subset = "hand";
+  std::vector<std::string> keypoint_names;
+  void Check() const { Fields().Check(*this); }
+  static const OptionFields<MetricKeypointOptions>& Fields();
+};
+
 // ---------------------------------------------------------------------------
 // Geometric consistency (paper G.1)
 // ---------------------------------------------------------------------------
@@ -108,10 +120,7 @@ struct GeometricConsistencyOptions {
   // false: q(d) at d exactly; true: at the curve grid point nearest d
   // (k = round(d / step)), as the authors' code reads GC_10 off its grid.
   bool read_on_grid = false;
-  // Keypoints: "hand" (default, the paper's 21 hand points) or "all";
-  // keypoint_names overrides when non-empty. See ResolveKeypoints.
-  std::string keypoint_subset = "hand";
-  std::vector<std::string> keypoint_names;
+  MetricKeypointOptions keypoints;  // keypoint_subset, keypoint_names
   // Cameras to evaluate (indices into the rig); empty = all.
   std::vector<int> camera_indices;
 
@@ -199,8 +208,7 @@ struct PixelMpjpeOptions {
   // axis (fov from Camera::FieldOfView, 2 atan(W / 2 f)); "focal_length":
   // dtheta = atan(delta / f) per axis, the angle at the principal point.
   std::string angle_model = "paper";
-  std::string keypoint_subset = "hand";
-  std::vector<std::string> keypoint_names;
+  MetricKeypointOptions keypoints;  // keypoint_subset, keypoint_names
   std::vector<int> camera_indices;  // empty = all
   void Check() const { Fields().Check(*this); }
   static const OptionFields<PixelMpjpeOptions>& Fields();
@@ -367,8 +375,8 @@ struct MetricsOptions {
   double curve_max_px = 30;           // GC curve 0..curve_max_px
   double curve_step_px = 1;
   std::string mpjpe_angle_model = "paper";  // PixelMpjpeOptions::angle_model
-  std::string keypoint_subset = "hand";     // "hand" or "all"
-  std::vector<std::string> keypoint_names;  // overrides keypoint_subset when non-empty
+  // keypoint_subset and keypoint_names, handed on to GC and the pixel MPJPE.
+  MetricKeypointOptions keypoints;
   // Whether the runner also fits each trial once per held-out camera and
   // reports HeldOutCameraConsistency (C extra fits per task).
   bool held_out_camera = false;

@@ -152,11 +152,7 @@ const OptionFields<GeometricConsistencyOptions>& GeometricConsistencyOptions::Fi
                 "spacing of the GC curve (authors' code: 200/199)", Rule::Positive())
            .Add("read_on_grid", &O::read_on_grid, "",
                 "read GC_d at the curve grid point nearest d (authors' code)")
-           .Add("keypoint_subset", &O::keypoint_subset, "",
-                "keypoints evaluated: hand (the paper's 21) or all",
-                Rule::OneOf({"hand", "all"}))
-           .Add("keypoint_names", &O::keypoint_names, "",
-                "explicit keypoints (overrides keypoint_subset when non-empty)")
+           .AddGroup("", &O::keypoints, MetricKeypointOptions::Fields())
            .Add("camera_indices", &O::camera_indices, "", "cameras evaluated (empty: all)",
                 Rule::NonNegative());
   return *f;
@@ -174,7 +170,8 @@ GeometricConsistencyResult GeometricConsistency(const Rig& rig,
   options.Check();
   CheckShapes(rig, observations, points_in_world, point_status, "GeometricConsistency");
   const std::vector<int> keypoints = ResolveKeypoints(
-      observations.keypoints(), options.keypoint_subset, options.keypoint_names);
+      observations.keypoints(), options.keypoints.keypoint_subset,
+      options.keypoints.keypoint_names);
   const std::vector<int> cameras =
       ResolveCameras(rig, options.camera_indices, "GeometricConsistency");
 
@@ -267,11 +264,7 @@ const OptionFields<PixelMpjpeOptions>& PixelMpjpeOptions::Fields() {
            .Add("angle_model", &O::angle_model, "",
                 "paper: error * fov / resolution; focal_length: atan(error / f)",
                 Rule::OneOf({"paper", "focal_length"}))
-           .Add("keypoint_subset", &O::keypoint_subset, "",
-                "keypoints evaluated: hand (the paper's 21) or all",
-                Rule::OneOf({"hand", "all"}))
-           .Add("keypoint_names", &O::keypoint_names, "",
-                "explicit keypoints (overrides keypoint_subset when non-empty)")
+           .AddGroup("", &O::keypoints, MetricKeypointOptions::Fields())
            .Add("camera_indices", &O::camera_indices, "", "cameras evaluated (empty: all)",
                 Rule::NonNegative());
   return *f;
@@ -285,7 +278,8 @@ PixelMpjpeResult PixelDerivedMpjpe(const Rig& rig, const Observations2D& observa
   const std::vector<PointStatus>& status = reconstruction.point_status;
   CheckShapes(rig, observations, points, status, "PixelDerivedMpjpe");
   const std::vector<int> keypoints = ResolveKeypoints(
-      observations.keypoints(), options.keypoint_subset, options.keypoint_names);
+      observations.keypoints(), options.keypoints.keypoint_subset,
+      options.keypoints.keypoint_names);
   const std::vector<int> cameras = ResolveCameras(rig, options.camera_indices, "PixelDerivedMpjpe");
   const bool paper = options.angle_model == "paper";
 

@@ -263,10 +263,10 @@ TEST(GeometricConsistency, NoiseFreeIsOneOnDistortedCamerasAndHandSubset) {
   EXPECT_LT(r.sorted_errors_px.back(), 1e-6);
 
   GeometricConsistencyOptions all;
-  all.keypoint_subset = "all";
+  all.keypoints.keypoint_subset = "all";
   EXPECT_EQ(GeometricConsistency(rig, obs, FromPoints(points), all).counts.used, 5 * 3 * 28);
   GeometricConsistencyOptions named;
-  named.keypoint_names = {"wrist", "index_tip"};
+  named.keypoints.keypoint_names = {"wrist", "index_tip"};
   EXPECT_EQ(GeometricConsistency(rig, obs, FromPoints(points), named).counts.used, 5 * 3 * 2);
 }
 
@@ -302,7 +302,7 @@ TEST(GeometricConsistency, BadInputsNameTheProblem) {
     EXPECT_THAT(e.what(), HasSubstr("c0, c1"));
   }
   o = {};
-  o.keypoint_names = {"k1", "k7"};
+  o.keypoints.keypoint_names = {"k1", "k7"};
   try {
     GeometricConsistency(s.rig, s.obs, FromPoints(s.points), o);
     FAIL() << "no error";
@@ -864,6 +864,10 @@ TEST(MetricsOptions, ExperimentBlockDerivesPerMetricOptions) {
   node.Set("gc_thresholds_px", thresholds, SourceMark{"exp.yaml", 20, 11});
   node.Set("confidence_threshold", ConfigNode::Scalar("0.4"), SourceMark{"exp.yaml", 20, 40});
   node.Set("held_out_camera", ConfigNode::Scalar("true"), SourceMark{"exp.yaml", 20, 60});
+  node.Set("keypoint_subset", ConfigNode::Scalar("all"), SourceMark{"exp.yaml", 20, 80});
+  ConfigNode names = ConfigNode::Sequence();
+  names.Append(ConfigNode::Scalar("wrist"));
+  node.Set("keypoint_names", names, SourceMark{"exp.yaml", 21, 1});
   MetricsOptions m;
   MetricsOptions::Fields().Apply(node, &m);
   EXPECT_NO_THROW(m.Check());
@@ -874,6 +878,11 @@ TEST(MetricsOptions, ExperimentBlockDerivesPerMetricOptions) {
   EXPECT_FALSE(gc.read_on_grid);
   EXPECT_EQ(gc.thresholds_px, (std::vector<double>{5, 10}));
   EXPECT_EQ(m.PixelMpjpe().confidence_threshold, 0.4);
+  // The keypoint selection (one shared group of fields) reaches both metrics.
+  EXPECT_EQ(gc.keypoints.keypoint_subset, "all");
+  EXPECT_EQ(gc.keypoints.keypoint_names, (std::vector<std::string>{"wrist"}));
+  EXPECT_EQ(m.PixelMpjpe().keypoints.keypoint_subset, "all");
+  EXPECT_EQ(m.PixelMpjpe().keypoints.keypoint_names, (std::vector<std::string>{"wrist"}));
 
   m.gc_convention = "authors_code";
   gc = m.Gc();
