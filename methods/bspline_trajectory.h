@@ -72,8 +72,9 @@ struct BSplineTrajectoryOptions {
   // Ceres convergence tests: relative cost decrease, relative step size,
   // max-norm of the projected gradient. 1e-5 (Ceres's default 1e-6 took 15
   // instead of 10 iterations on the benchmark trial for a 0.0004 mm
-  // difference in true error; 1e-4 stopped some solves with small Huber
-  // thresholds after 1-2 iterations, 0.05 mm short of convergence).
+  // difference in true error, measured with an earlier version of the
+  // active set; 1e-4 stopped some solves with small Huber thresholds after
+  // 1-2 iterations, 0.05 mm short of convergence).
   double function_tolerance = 1e-5;
   double parameter_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
