@@ -266,12 +266,55 @@ std::string CvUnits(const cv::FileStorage& storage, const std::string& path) {
              ": expected m, cm or mm (the unit of every camera's tvec)");
   return value;
 }
+
+// Every flow sequence or map ('[' ... ']', '{' ... '}') closed, outside
+// quotes and comments: OpenCV 4.6's YAML parser loops for ever on one left
+// open at the end of the text (found by the rig_opencv fuzzer).
+void CheckCvFlowBrackets(const std::string& path, const std::string& text) {
+  int depth = 0, line = 1;
+  char quote = 0;
+  char previous = '\n';  // the last character that is not a space or tab on this line
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      if (quote == 0) {
+        previous = '\n';
+        continue;
+      }
+    }
+    if (quote != 0) {
+      if (c == quote) quote = 0;
+      continue;
+    }
+    if (c == ' ' || c == '\t') continue;
+    const char before = previous;
+    previous = c;
+    // A quote opens a quoted scalar only where a scalar starts (an
+    // apostrophe inside a plain scalar is text).
+    if ((c == '"' || c == '\'') && std::string("\n:[{,-").find(before) != std::string::npos) {
+      quote = c;
+    } else if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t' || text[i - 1] == '\n')) {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+    } else if (c == '[' || c == '{') {
+      ++depth;
+    } else if (c == ']' || c == '}') {
+      if (--depth < 0) HB_THROW(path, ":", line, ": malformed YAML: '", c, "' closes nothing");
+    }
+  }
+  if (depth > 0 || quote != 0)
+    HB_THROW(path, ": malformed or truncated YAML: ",
+             quote != 0 ? "a quoted string" : "a '[' or '{' flow collection",
+             " is not closed at the end of the file");
+}
+
 }  // namespace
 
 Rig ReadOpenCvRig(const std::string& path, std::string* units) {
   const std::string text = ReadTextFile(path);
   if (text.rfind("%YAML", 0) != 0)
     HB_THROW(path, ": not an OpenCV FileStorage YAML file: it must start with \"%YAML:1.0\"");
+  CheckCvFlowBrackets(path, text);
   cv::FileStorage storage;
   try {
     storage.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

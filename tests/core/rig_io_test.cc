@@ -589,6 +589,10 @@ TEST(RigIoBadInput, OpenCvYaml) {
       {"malformed.yml", testing::ReadFile(Fixture("malformed.yml")),
        {"malformed or truncated YAML", "Missing , between the elements"}},
       {"noheader.yml", good.substr(10), {"must start with \"%YAML:1.0\""}},
+      // A flow sequence left open at the end: OpenCV 4.6's parser never
+      // returns on it (found by the rig_opencv fuzzer).
+      {"open.yml", good.substr(0, good.find("319.5")) + "31",
+       {"malformed or truncated YAML", "'[' or '{' flow collection is not closed"}},
       {"lens.yml", with("OPENCV4", "OPENCV44"),
        {"cameras[0].lens_model", "Unknown lens model 'OPENCV44'. Did you mean 'OPENCV4'?"}},
       {"count.yml", with(" 0., 0. ]", " 0. ]"), {"cameras[0]", "needs 8 intrinsics, got 7"}},
