@@ -9,7 +9,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <set>
 #include <thread>
 
 #include "core/error.h"
@@ -602,7 +601,6 @@ class BSplineProblem {
   ceres::Problem& problem() { return *problem_; }
   const std::vector<double*>& blocks() const { return blocks_; }
   SharedData& data() { return data_; }
-  const KinematicModel& model() const { return *data_.model; }
   const std::vector<bool>& frame_has_data() const { return frame_has_data_; }
   int64_t num_detections() const { return num_detections_; }
 
