@@ -384,10 +384,11 @@ BSplineProblem::BSplineProblem(const Observations2D& observations, const Rig& ri
 void BSplineProblem::HoldWindow() {
   if (window_.hold_start)
     for (size_t g = 0; g < data_.groups.size(); ++g)
-      for (int k = window_.begin; k < window_.begin + 3 && k < data_.num_control_points; ++k) {
-        double* block = data_.ControlPoint(static_cast<int>(g), k);
-        if (problem_->HasParameterBlock(block)) problem_->SetParameterBlockConstant(block);
-      }
+      for (const ControlRange& r : window_.ranges)
+        for (int k = r.begin; k < r.begin + 3 && k < data_.num_control_points; ++k) {
+          double* block = data_.ControlPoint(static_cast<int>(g), k);
+          if (problem_->HasParameterBlock(block)) problem_->SetParameterBlockConstant(block);
+        }
   if (window_.hold_subject)
     for (double* block : blocks_)
       if (block >= data_.Scales()) problem_->SetParameterBlockConstant(block);

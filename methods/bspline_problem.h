@@ -82,16 +82,26 @@ struct BlockMask {
   }
 };
 
-// The part of the trial a problem covers (FitBSplineTrajectory's windows):
-// the frames whose 4 control points are in [begin, end), with the first 3 of
-// them held (they continue the previous window's curve) and the subject
-// (scales, offsets) held when asked.
-struct SplineWindow {
+// A range [begin, end) of control-point indices.
+struct ControlRange {
   int begin = 0;
   int end = std::numeric_limits<int>::max();
+};
+
+// The part of the trial a problem covers (FitBSplineTrajectory's windows and
+// its subject sample): the frames all of whose 4 control points are in one of
+// the ranges, with the first 3 control points of each range held when asked
+// (they continue the previous window's curve) and the subject (scales,
+// offsets) held when asked. By default the whole trial.
+struct SplineWindow {
+  std::vector<ControlRange> ranges = {ControlRange()};
   bool hold_start = false;
   bool hold_subject = false;
-  bool Covers(const SplineBasis& b) const { return b.first >= begin && b.first + 4 <= end; }
+  bool Covers(const SplineBasis& b) const {
+    for (const ControlRange& r : ranges)
+      if (b.first >= r.begin && b.first + 4 <= r.end) return true;
+    return false;
+  }
 };
 
 // The (frame, keypoint) residual blocks the problem of these observations

@@ -19,6 +19,7 @@ namespace hb {
 namespace {
 
 using bspline_internal::BSplineProblem;
+using bspline_internal::ControlRange;
 using bspline_internal::CountBSplineBlocks;
 using bspline_internal::SplineWindow;
 
@@ -100,7 +101,9 @@ const OptionFields<BSplineTrajectoryOptions>& BSplineTrajectoryOptions::Fields()
            .Add("max_scale", &O::max_scale, "", "upper bound of every scale", Rule::Positive())
            .Add("window_frames", &O::window_frames, "frames",
                 "0: fit the whole trial in one problem; > 0: a longer trial is fitted in "
-                "consecutive windows of this many frames (the subject fitted in the first)",
+                "consecutive windows of this many frames (the subject fitted first, on a sample "
+                "spread "
+                "over the trial)",
                 Rule::NonNegative())
            .Add("window_overlap_frames", &O::window_overlap_frames, "frames",
                 "frames a window refits of the previous one (with window_frames)",
@@ -280,7 +283,8 @@ struct SolvedParameters {
   int solves = 0;
   int bounds_held = 0;
   int windows = 1;
-  int windows_not_converged = 0;
+  int windows_not_converged = 0;  // with the subject sample's solve
+  int sample_ranges = 0;          // of the subject sample (windows only)
   bool usable = true;
   double initial_cost = 0, final_cost = 0;
   std::string ceres_report;  // the last solve's
@@ -402,9 +406,12 @@ ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
   fit.frame_converged.assign(T, usable_solution && fit.summary.converged ? 1 : 0);
   fit.observability = init.observability;
   const std::string windows =
-      solved.windows == 1 ? std::string()
-                          : StrCat("; ", solved.windows, " windows (", solved.windows_not_converged,
-                                   " not converged), the subject fitted in the first");
+      solved.sample_ranges == 0
+          ? std::string()
+          : StrCat("; the subject fitted on a sample of ", solved.sample_ranges,
+                   " ranges spread over the trial, then ", solved.windows,
+                   " windows (sample and windows: ", solved.windows_not_converged,
+                   " not converged)");
   fit.summary.message = StrCat(
       "bspline: ", spline.num_control_points(), " control points x ", fit.coordinates.cols(),
       " coordinates, ", solved.num_detections, " (frame, keypoint) blocks; ", valid, " valid and ",
@@ -414,6 +421,11 @@ ModelFit SolvedFit(const Observations2D& observations, const ModelFit& init,
       solved.windows_not_converged == 0 ? "" : " (not converged)",
       "; ceres (last solve): ", solved.ceres_report);
   return fit;
+}
+
+// Control points of a window: window_frames / knot spacing + 3.
+int WindowControlPoints(const BSplineTrajectoryOptions& o) {
+  return static_cast<int>(std::ceil(o.window_frames / o.knot_spacing_frames)) + 3;
 }
 
 // Builds and solves the problem of one window (the whole trial by default)
@@ -432,10 +444,12 @@ void SolveWindow(const Observations2D& observations, const Rig& rig, const Kinem
   problem.HoldWindow();
   const BoundedSolve solve = SolveWithBounds(options, &problem, progress, stage);
   const SplineControlPoints control = problem.Control();
-  const int first = window.hold_start ? window.begin + 3 : window.begin;
-  const int end = std::min(window.end, spline.num_control_points());
-  if (end > first)
-    solved->control.middleRows(first, end - first) = control.middleRows(first, end - first);
+  for (const ControlRange& r : window.ranges) {
+    const int first = window.hold_start ? r.begin + 3 : r.begin;
+    const int end = std::min(r.end, spline.num_control_points());
+    if (end > first)
+      solved->control.middleRows(first, end - first) = control.middleRows(first, end - first);
+  }
   if (!window.hold_subject) {
     solved->scales = problem.Scales();
     solved->offsets = problem.Offsets();
@@ -456,25 +470,43 @@ void SolveWindow(const Observations2D& observations, const Rig& rig, const Kinem
 // The windows of FitBSplineTrajectory (options.window_frames > 0 and a longer
 // trial): consecutive control-point ranges of window_frames / knot spacing
 // (+ 3) control points, each starting 3 + window_overlap_frames / knot
-// spacing control points before the previous one ends.
+// spacing control points before the previous one ends, with the subject held
+// (SubjectSample fits it).
 std::vector<SplineWindow> Windows(const UniformCubicBSpline& spline,
                                   const BSplineTrajectoryOptions& o) {
   const int n = spline.num_control_points();
-  const int size = static_cast<int>(std::ceil(o.window_frames / o.knot_spacing_frames)) + 3;
+  const int size = WindowControlPoints(o);
   const int overlap =
       3 + static_cast<int>(std::ceil(o.window_overlap_frames / o.knot_spacing_frames));
   std::vector<SplineWindow> windows;
   for (int begin = 0;;) {
     SplineWindow w;
-    w.begin = begin;
-    w.end = std::min(begin + size, n);
+    w.ranges = {{begin, std::min(begin + size, n)}};
     w.hold_start = !windows.empty();
-    w.hold_subject = !windows.empty();
+    w.hold_subject = true;
     windows.push_back(w);
-    if (w.end >= n) break;
-    begin = w.end - overlap;
+    if (w.ranges[0].end >= n) break;
+    begin = w.ranges[0].end - overlap;
   }
   return windows;
+}
+
+// The problem that fits the subject of a windowed fit: one range of control
+// points in the middle of each window, as many in all as one window has
+// (at least kMinSampleControlPoints per range), so that the scales and
+// offsets see the whole trial, not its first window, at a window's memory.
+std::vector<ControlRange> SubjectSample(const std::vector<SplineWindow>& windows, int n,
+                                        const BSplineTrajectoryOptions& o) {
+  constexpr int kMinSampleControlPoints = 8;
+  const int k = static_cast<int>(windows.size());
+  const int length = std::max(kMinSampleControlPoints, WindowControlPoints(o) / k);
+  std::vector<ControlRange> ranges;
+  for (const SplineWindow& w : windows) {
+    const ControlRange& r = w.ranges[0];
+    const int begin = std::max(0, std::min((r.begin + r.end - length) / 2, n - length));
+    ranges.push_back({begin, std::min(n, begin + length)});
+  }
+  return ranges;
 }
 
 }  // namespace
@@ -513,6 +545,24 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
   const std::vector<SplineWindow> windows =
       windowed ? Windows(spline, options) : std::vector<SplineWindow>{SplineWindow()};
   solved.windows = static_cast<int>(windows.size());
+  if (windowed) {
+    // The subject first, on a sample spread over the trial; the windows hold
+    // it. Only the sample's parameters and solver counts are kept: the
+    // windows count the blocks and frames, and refit the sample's curve.
+    SplineWindow sample;
+    sample.ranges = SubjectSample(windows, spline.num_control_points(), options);
+    SolvedParameters fitted = solved;
+    SolveWindow(observations, rig, model, spline, objective, options, held, held_scales, sample,
+                progress, "bspline: LM, subject sample", &fitted);
+    solved.control = fitted.control;
+    solved.scales = fitted.scales;
+    solved.offsets = fitted.offsets;
+    solved.iterations = fitted.iterations;
+    solved.solves = fitted.solves;
+    solved.usable = fitted.usable;
+    solved.windows_not_converged = fitted.windows_not_converged;
+    solved.sample_ranges = static_cast<int>(sample.ranges.size());
+  }
   for (size_t w = 0; w < windows.size(); ++w) {
     const std::string stage =
         windowed ? StrCat("bspline: LM, window ", w + 1, " of ", windows.size()) : "bspline: LM";

@@ -105,10 +105,11 @@ struct BSplineTrajectoryOptions {
   // along the one spline, each starting window_overlap_frames (plus 3 control
   // points) before the previous one ends, whose first 3 control points it
   // holds at the previous solution (so the curve stays C2) and refits the
-  // rest; the subject (scales, offsets) is fitted in the first window and
-  // held in the others. Memory is then bounded by the window, time stays
-  // linear. The fit has converged when every window has. The costs in the
-  // summary are the whole trial's objective.
+  // rest. The subject (scales, offsets) is fitted first, with the curve, on a
+  // sample of the trial as large as one window: a range of control points in
+  // the middle of each window; the windows hold it. Memory is then bounded by
+  // the window, time stays linear. The fit has converged when the sample and
+  // every window have. The costs in the summary are the whole trial's objective.
   double window_frames = 0;
   double window_overlap_frames = 50;
   // Largest problem the fit builds, in GB of memory, estimated from its

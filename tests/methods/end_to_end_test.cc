@@ -26,6 +26,8 @@ namespace hb {
 namespace {
 
 using ::testing::AllOf;
+using ::testing::AnyOf;
+using ::testing::Eq;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using hb::testing::ErrorOf;
@@ -303,7 +305,8 @@ TEST(FitBSplineTrajectory, InitialFailedFramesAreSkipped) {
 
 // Windows (window_frames): a 60-frame trial in windows of 30 frames is one
 // spline whose windows continue each other, fitted about as well as in one
-// problem, bit-identical twice, with the subject from the first window.
+// problem, bit-identical twice, with the subject fitted on a sample spread
+// over the trial (one range in the middle of each window).
 TEST(FitBSplineTrajectory, WindowsFitOneCurve) {
   const Synthetic s = MakeSynthetic(60, 1, true);
   const ModelFit init = PerturbedInit(s, 0.01);
@@ -314,7 +317,9 @@ TEST(FitBSplineTrajectory, WindowsFitOneCurve) {
   options.window_frames = 30;
   options.window_overlap_frames = 10;
   const ModelFit windows = Fit(s, init, options);
-  EXPECT_THAT(windows.summary.message, HasSubstr("windows (0 not converged)"));
+  EXPECT_THAT(windows.summary.message,
+              HasSubstr("the subject fitted on a sample of 3 ranges spread over the trial, then 3 "
+                        "windows (sample and windows: 0 not converged)"));
   EXPECT_TRUE(windows.summary.converged) << windows.summary.message;
   for (int t = 0; t < 60; ++t) EXPECT_EQ(windows.frame_status[t], PointStatus::kValid) << t;
   // 1 px noise: about a millimetre, in windows as in one problem.
@@ -377,10 +382,22 @@ TEST(FitBSplineTrajectory, ProgressSinkHearsTheIterationsAndChangesNothing) {
     ASSERT_FALSE(sink.calls.empty());
     // Iteration 0 of each solve, then increasing within it; as many
     // iterations after 0 as the fit counts.
+    // With windows: the subject sample's solves first, then the windows'.
     int iterations = 0;
     for (size_t k = 0; k < sink.calls.size(); ++k) {
       const auto& [stage, iteration, max_iterations, cost] = sink.calls[k];
-      EXPECT_THAT(stage, HasSubstr(window > 0 ? "bspline: LM, window " : "bspline: LM")) << k;
+      if (window == 0) {
+        EXPECT_EQ(stage, "bspline: LM") << k;
+      } else if (k == 0 || std::get<0>(sink.calls[k - 1]) == "bspline: LM, subject sample") {
+        EXPECT_THAT(stage, AnyOf(Eq("bspline: LM, subject sample"),
+                                 HasSubstr("bspline: LM, window 1 of ")))
+            << k;
+      } else {
+        EXPECT_THAT(stage, HasSubstr("bspline: LM, window ")) << k;
+      }
+      if (window > 0 && k == 0) {
+        EXPECT_EQ(stage, "bspline: LM, subject sample");
+      }
       if (k > 0 && iteration != 0) {
         EXPECT_EQ(iteration, std::get<1>(sink.calls[k - 1]) + 1) << k;
       }
