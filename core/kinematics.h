@@ -317,6 +317,13 @@ class KinematicModel {
   std::vector<int> MarkerCoordinates(int body) const;
   void CheckInputs(const double* coordinates, int num_coordinates, const Eigen::VectorXd& scales,
                    const MarkerPoints& offsets, const std::string& frame) const;
+  // The preamble of MarkersBatch and EvaluateBatch: CheckInputs on every frame
+  // (scales and offsets with frame 0), then the kernel's scales (*unit holds
+  // unit scales when `scales` is empty) and offsets (nullptr when all zero).
+  void CheckBatchInputs(
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& coordinates,
+      const Eigen::VectorXd& scales, const MarkerPoints& offsets, Eigen::VectorXd* unit,
+      const double** kernel_scales, const double** kernel_offsets) const;
   // The Jacobian of the double path (core/kinematics_jacobian.cc) and its stages:
   // d value / d independent coordinate of every joint through its couplings
   // into dv [njoint], the coordinate columns into jq_data (dense or compact,

@@ -80,17 +80,28 @@ void KinematicModel::Evaluate(const Eigen::VectorXd& coordinates, const Eigen::V
   if (form != JacobianForm::kNone) Jacobian(coordinates.data(), s, form, result);
 }
 
-MarkerPoints KinematicModel::MarkersBatch(
+void KinematicModel::CheckBatchInputs(
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& coordinates,
-    const Eigen::VectorXd& scales, const MarkerPoints& offsets) const {
+    const Eigen::VectorXd& scales, const MarkerPoints& offsets, Eigen::VectorXd* unit,
+    const double** kernel_scales, const double** kernel_offsets) const {
   const int frames = static_cast<int>(coordinates.rows());
   const int cols = static_cast<int>(coordinates.cols());
   for (int t = 0; t < frames; ++t)
     CheckInputs(coordinates.row(t).data(), cols, t == 0 ? scales : Eigen::VectorXd(),
                 t == 0 ? offsets : MarkerPoints(), " frame " + std::to_string(t));
-  const Eigen::VectorXd unit = scales.size() == 0 ? UnitScales() : Eigen::VectorXd();
-  const double* s = scales.size() == 0 ? unit.data() : scales.data();
-  const double* o = OffsetsOrNull(offsets);
+  if (scales.size() == 0) *unit = UnitScales();
+  *kernel_scales = scales.size() == 0 ? unit->data() : scales.data();
+  *kernel_offsets = OffsetsOrNull(offsets);
+}
+
+MarkerPoints KinematicModel::MarkersBatch(
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& coordinates,
+    const Eigen::VectorXd& scales, const MarkerPoints& offsets) const {
+  const int frames = static_cast<int>(coordinates.rows());
+  Eigen::VectorXd unit;
+  const double* s;
+  const double* o;
+  CheckBatchInputs(coordinates, scales, offsets, &unit, &s, &o);
   MarkerPoints out(static_cast<Eigen::Index>(frames) * num_markers(), 3);
   KinematicFrames<double> work;
   for (int t = 0; t < frames; ++t)
@@ -104,13 +115,10 @@ void KinematicModel::EvaluateBatch(
     const Eigen::VectorXd& scales, const MarkerPoints& offsets, bool with_jacobian,
     std::vector<KinematicsResult>* results) const {
   const int frames = static_cast<int>(coordinates.rows());
-  const int cols = static_cast<int>(coordinates.cols());
-  for (int t = 0; t < frames; ++t)
-    CheckInputs(coordinates.row(t).data(), cols, t == 0 ? scales : Eigen::VectorXd(),
-                t == 0 ? offsets : MarkerPoints(), " frame " + std::to_string(t));
-  const Eigen::VectorXd unit = scales.size() == 0 ? UnitScales() : Eigen::VectorXd();
-  const double* s = scales.size() == 0 ? unit.data() : scales.data();
-  const double* o = OffsetsOrNull(offsets);
+  Eigen::VectorXd unit;
+  const double* s;
+  const double* o;
+  CheckBatchInputs(coordinates, scales, offsets, &unit, &s, &o);
   results->resize(frames);
   for (int t = 0; t < frames; ++t) {
     KinematicsResult& r = (*results)[t];
