@@ -179,6 +179,124 @@ ConditionedSolution SolvePairConditioned(const PairView& a, const PairView& b,
 
 double MinSin(const DltThresholds& th) { return std::sin(std::min(th.min_ray_angle_rad, kHalfPi)); }
 
+// Stages of RobustTriangulatePoint (hot: once per keypoint and frame; each
+// is called once, inlined, and works on the caller's buffers).
+
+// Buffers reused from point to point (per thread): this runs once per
+// keypoint and frame, and allocation was a tenth of its time.
+struct RobustScratch {
+  std::vector<PairView> pair_views;
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<Eigen::Vector3d> pair_points;
+  std::vector<double> distances, sorted;
+  std::vector<double> camera_pair_weights;  // [camera][its pairs], n - 1 slots each
+  std::vector<int> camera_pair_counts;
+  std::vector<TriangulationView> weighted;
+};
+
+// The number of views the all-view DLT counts (weight > 0 and at least
+// relative_weight_floor of the largest).
+inline __attribute__((always_inline)) int CountedViews(const std::vector<TriangulationView>& views,
+                                                       const DltThresholds& th) {
+  double max_weight = 0;
+  for (const TriangulationView& v : views) max_weight = std::max(max_weight, v.weight);
+  int counted = 0;
+  for (const TriangulationView& v : views)
+    counted += v.weight > 0 && v.weight >= th.relative_weight_floor * max_weight;
+  return counted;
+}
+
+// 1. Pairwise DLTs, in the conditioned world: the valid pairs and their
+// points into sc->pairs and sc->pair_points, the counts into out. True when
+// a pair failed with its point behind a camera.
+inline __attribute__((always_inline)) bool SolvePairs(const ConditionedRig& rig,
+                                                      const std::vector<TriangulationView>& views,
+                                                      const DltThresholds& th, RobustScratch* sc,
+                                                      RobustTriangulationResult* out) {
+  const int n = static_cast<int>(views.size());
+  sc->pair_views.clear();
+  for (const TriangulationView& v : views) {
+    HB_CHECK(v.camera >= 0 && v.camera < rig.size(), "view of camera ", v.camera,
+             " in a rig of ", rig.size());
+    sc->pair_views.push_back(MakePairView(rig, v));
+  }
+  const double min_sin = MinSin(th);
+  sc->pairs.clear();
+  sc->pair_points.clear();
+  bool any_behind = false;
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      if (!(views[a].weight > 0 && views[b].weight > 0)) continue;
+      ++out->num_pairs;
+      const ConditionedSolution s =
+          SolvePairConditioned(sc->pair_views[a], sc->pair_views[b], th, min_sin);
+      if (s.status == PointStatus::kValid) {
+        sc->pairs.emplace_back(a, b);
+        sc->pair_points.push_back(s.y);
+      } else if (s.status == PointStatus::kBehindCamera) {
+        any_behind = true;
+      }
+    }
+  }
+  out->num_valid_pairs = static_cast<int>(sc->pairs.size());
+  return any_behind;
+}
+
+// 2. Geometric median of the pairwise points (conditioned units), each
+// point's distance to it into sc->distances; returns sigma (conditioned
+// units), which out also gets in metres.
+inline __attribute__((always_inline)) double PairSpread(const ConditionedRig& rig,
+                                                        const RobustParams& params,
+                                                        RobustScratch* sc,
+                                                        RobustTriangulationResult* out) {
+  // 1e-8 rig scales (~10 nm): far below any sigma, and half the iterations of 1e-10.
+  const GeometricMedianResult median = GeometricMedian(sc->pair_points, {}, 1e-8, 200);
+  out->median_iterations = median.iterations;
+  out->median_converged = median.converged;
+  sc->distances.resize(sc->pairs.size());
+  for (size_t k = 0; k < sc->pairs.size(); ++k)
+    sc->distances[k] = (sc->pair_points[k] - median.median).norm();
+  double sigma = params.sigma_m / rig.scale_m();
+  if (params.spread_factor > 0) {
+    sc->sorted = sc->distances;
+    sigma = std::max(sigma, params.spread_factor * MedianInPlace(&sc->sorted));
+  }
+  out->sigma_m = sigma * rig.scale_m();
+  return sigma;
+}
+
+// 3.-4. Pair weights, then per camera the median of its pairs' weights into
+// out->camera_weights, and the views reweighted by them into sc->weighted.
+inline __attribute__((always_inline)) void WeighCameras(const std::vector<TriangulationView>& views,
+                                                        double sigma, RobustScratch* sc,
+                                                        RobustTriangulationResult* out) {
+  const int n = static_cast<int>(views.size());
+  const std::vector<std::pair<int, int>>& pairs = sc->pairs;
+  const int slots = std::max(n - 1, 1);
+  sc->camera_pair_weights.resize(static_cast<size_t>(n) * slots);
+  sc->camera_pair_counts.assign(n, 0);
+  auto add_weight = [&](int camera, double w) {
+    sc->camera_pair_weights[static_cast<size_t>(camera) * slots +
+                            sc->camera_pair_counts[camera]++] = w;
+  };
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const double d = sc->distances[k] / sigma;
+    const double w = std::exp(-d * d);
+    add_weight(pairs[k].first, w);
+    add_weight(pairs[k].second, w);
+  }
+  std::vector<TriangulationView>& weighted = sc->weighted;
+  weighted = views;
+  for (int c = 0; c < n; ++c) {
+    const int count = sc->camera_pair_counts[c];
+    out->camera_weights[c] =
+        count == 0 ? 0.0
+                   : MedianInPlace(sc->camera_pair_weights.data() + static_cast<size_t>(c) * slots,
+                                   count);
+    weighted[c].weight = views[c].weight * out->camera_weights[c];
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -306,106 +424,24 @@ RobustTriangulationResult RobustTriangulatePoint(const ConditionedRig& rig,
   out.camera_weights.assign(n, 0.0);
 
   // Too few views: report it from the all-view DLT's count (no pairs needed).
-  {
-    double max_weight = 0;
-    for (const TriangulationView& v : views) max_weight = std::max(max_weight, v.weight);
-    int counted = 0;
-    for (const TriangulationView& v : views)
-      counted += v.weight > 0 && v.weight >= params.thresholds.relative_weight_floor * max_weight;
-    if (counted < params.thresholds.min_views) {
-      out.final.num_views = counted;
-      return out;
-    }
-  }
-
-  // Buffers reused from point to point (per thread): this runs once per
-  // keypoint and frame, and allocation was a tenth of its time.
-  struct Scratch {
-    std::vector<PairView> pair_views;
-    std::vector<std::pair<int, int>> pairs;
-    std::vector<Eigen::Vector3d> pair_points;
-    std::vector<double> distances, sorted;
-    std::vector<double> camera_pair_weights;  // [camera][its pairs], n - 1 slots each
-    std::vector<int> camera_pair_counts;
-    std::vector<TriangulationView> weighted;
-  };
-  thread_local Scratch scratch;
-  Scratch& sc = scratch;
-
-  // 1. Pairwise DLTs, in the conditioned world.
-  sc.pair_views.clear();
-  for (const TriangulationView& v : views) {
-    HB_CHECK(v.camera >= 0 && v.camera < rig.size(), "view of camera ", v.camera,
-             " in a rig of ", rig.size());
-    sc.pair_views.push_back(MakePairView(rig, v));
-  }
-  const double min_sin = MinSin(params.thresholds);
-  sc.pairs.clear();
-  sc.pair_points.clear();
-  bool any_behind = false;
-  for (int a = 0; a < n; ++a) {
-    for (int b = a + 1; b < n; ++b) {
-      if (!(views[a].weight > 0 && views[b].weight > 0)) continue;
-      ++out.num_pairs;
-      const ConditionedSolution s =
-          SolvePairConditioned(sc.pair_views[a], sc.pair_views[b], params.thresholds, min_sin);
-      if (s.status == PointStatus::kValid) {
-        sc.pairs.emplace_back(a, b);
-        sc.pair_points.push_back(s.y);
-      } else if (s.status == PointStatus::kBehindCamera) {
-        any_behind = true;
-      }
-    }
-  }
-  const std::vector<std::pair<int, int>>& pairs = sc.pairs;
-  out.num_valid_pairs = static_cast<int>(pairs.size());
-  if (pairs.empty()) {
-    out.final.status = any_behind ? PointStatus::kBehindCamera : PointStatus::kDegenerate;
+  const int counted = CountedViews(views, params.thresholds);
+  if (counted < params.thresholds.min_views) {
+    out.final.num_views = counted;
     return out;
   }
 
-  // 2. Geometric median of the pairwise points (conditioned units).
-  // 1e-8 rig scales (~10 nm): far below any sigma, and half the iterations of 1e-10.
-  const GeometricMedianResult median = GeometricMedian(sc.pair_points, {}, 1e-8, 200);
-  out.median_iterations = median.iterations;
-  out.median_converged = median.converged;
-  sc.distances.resize(pairs.size());
-  for (size_t k = 0; k < pairs.size(); ++k)
-    sc.distances[k] = (sc.pair_points[k] - median.median).norm();
-  double sigma = params.sigma_m / rig.scale_m();
-  if (params.spread_factor > 0) {
-    sc.sorted = sc.distances;
-    sigma = std::max(sigma, params.spread_factor * MedianInPlace(&sc.sorted));
+  thread_local RobustScratch scratch;
+  RobustScratch& sc = scratch;
+  const bool any_behind = SolvePairs(rig, views, params.thresholds, &sc, &out);
+  if (sc.pairs.empty()) {
+    out.final.status = any_behind ? PointStatus::kBehindCamera : PointStatus::kDegenerate;
+    return out;
   }
-  out.sigma_m = sigma * rig.scale_m();
-
-  // 3.-4. Pair weights, then per camera the median of its pairs' weights.
-  const int slots = std::max(n - 1, 1);
-  sc.camera_pair_weights.resize(static_cast<size_t>(n) * slots);
-  sc.camera_pair_counts.assign(n, 0);
-  auto add_weight = [&](int camera, double w) {
-    sc.camera_pair_weights[static_cast<size_t>(camera) * slots + sc.camera_pair_counts[camera]++] =
-        w;
-  };
-  for (size_t k = 0; k < pairs.size(); ++k) {
-    const double d = sc.distances[k] / sigma;
-    const double w = std::exp(-d * d);
-    add_weight(pairs[k].first, w);
-    add_weight(pairs[k].second, w);
-  }
-  std::vector<TriangulationView>& weighted = sc.weighted;
-  weighted = views;
-  for (int c = 0; c < n; ++c) {
-    const int count = sc.camera_pair_counts[c];
-    out.camera_weights[c] =
-        count == 0 ? 0.0
-                   : MedianInPlace(sc.camera_pair_weights.data() + static_cast<size_t>(c) * slots,
-                                   count);
-    weighted[c].weight = views[c].weight * out.camera_weights[c];
-  }
+  const double sigma = PairSpread(rig, params, &sc, &out);
+  WeighCameras(views, sigma, &sc, &out);
 
   // 5. Final confidence- and camera-weighted DLT.
-  out.final = TriangulatePoint(rig, weighted, params.thresholds);
+  out.final = TriangulatePoint(rig, sc.weighted, params.thresholds);
   if (out.final.status == PointStatus::kValid) {
     double sum = 0;
     for (int c = 0; c < n; ++c) sum += out.camera_weights[c] * views[c].weight;
