@@ -104,6 +104,129 @@ GeneratorCoordinate ParseCoordinate(const ConfigEntry& e) {
   return c;
 }
 
+// Stages of Generator::Load.
+
+// The map's coordinate lines by fit coordinate name: each names a coordinate
+// of the fit model, and none twice.
+std::map<std::string, const GeneratorCoordinate*> CoordinateLines(
+    const GeneratorMap& map, const KinematicModel& fit, const std::vector<std::string>& fit_names) {
+  std::map<std::string, const GeneratorCoordinate*> lines;
+  for (const GeneratorCoordinate& c : map.coordinates) {
+    const std::string where = WhereOf(c.mark, map.source);
+    if (std::find(fit_names.begin(), fit_names.end(), c.coordinate) == fit_names.end())
+      HB_THROW(where, ": ", UnknownNameMessage("coordinate of the fit model '" + fit.source() + "'",
+                                               c.coordinate, fit_names));
+    if (!lines.emplace(c.coordinate, &c).second)
+      HB_THROW(where, ": coordinate '", c.coordinate, "' is mapped twice");
+  }
+  return lines;
+}
+
+// A's independent hinge `name` (named by the line of fit coordinate
+// `coordinate` at `where`), as its coordinate index.
+int GeneratorJointCoordinate(const KinematicModel& a, const std::string& name,
+                             const std::string& coordinate, const std::string& where,
+                             const std::string& mjcf_path) {
+  int ja = -1;
+  for (int j = 0; j < a.num_joints(); ++j)
+    if (a.joints()[j].name == name) ja = j;
+  if (ja < 0) {
+    std::vector<std::string> known;
+    for (const KinematicJoint& j : a.joints())
+      if (j.coordinate >= 0) known.push_back(j.name);
+    HB_THROW(where, ": coordinate '", coordinate, "': ",
+             UnknownNameMessage("joint of generator '" + mjcf_path + "'", name, known));
+  }
+  const KinematicJoint& joint = a.joints()[ja];
+  if (joint.coordinate < 0)
+    HB_THROW(where, ": coordinate '", coordinate, "': joint '", name, "' of generator '",
+             mjcf_path, "' is dependent (it follows a coupling); map an independent joint");
+  if (joint.kind != JointKind::kHinge)
+    HB_THROW(where, ": coordinate '", coordinate, "': joint '", name, "' of generator '",
+             mjcf_path, "' is not a hinge");
+  return joint.coordinate;
+}
+
+// Scale groups: for each of A's groups, the fit model's group of that name
+// (A has every fit group, or none: the generator is not scaled).
+std::vector<int> ScaleFromFit(const KinematicModel& a, const KinematicModel& fit,
+                              const std::string& src) {
+  std::vector<int> scale_from_fit;
+  const std::vector<ScaleGroup>& fit_groups = fit.scale_groups();
+  for (const ScaleGroup& ga : a.scale_groups()) {
+    int k = -1;
+    for (size_t i = 0; i < fit_groups.size(); ++i)
+      if (fit_groups[i].name == ga.name) k = static_cast<int>(i);
+    if (k < 0) {
+      std::vector<std::string> known;
+      for (const ScaleGroup& s : fit_groups) known.push_back(s.name);
+      HB_THROW("generator map ", src, ": marker_map.scale_groups: ",
+               UnknownNameMessage("scale group of the fit model", ga.name, known));
+    }
+    scale_from_fit.push_back(k);
+  }
+  if (!a.scale_groups().empty())
+    for (const ScaleGroup& s : fit_groups) {
+      bool found = false;
+      for (const ScaleGroup& ga : a.scale_groups()) found = found || ga.name == s.name;
+      if (!found)
+        HB_THROW("generator map ", src, ": marker_map.scale_groups lacks the fit model's group '",
+                 s.name, "' (list every group, or none to leave the generator unscaled)");
+    }
+  return scale_from_fit;
+}
+
+// The index of base.body in A, checked to be fixed in A's world (no joint on
+// its path to the world body).
+int FixedBaseBody(const KinematicModel& a, const GeneratorMap& map, const std::string& mjcf_path) {
+  const std::string& src = map.source;
+  int base = -1;
+  for (int b = 0; b < a.num_bodies(); ++b)
+    if (a.bodies()[b].name == map.base_body) base = b;
+  if (base < 0) {
+    std::vector<std::string> known;
+    for (const KinematicBody& b : a.bodies()) known.push_back(b.name);
+    HB_THROW("generator map ", src, ": base.body: ",
+             UnknownNameMessage("body of generator '" + mjcf_path + "'", map.base_body, known));
+  }
+  for (int b = base; b > 0; b = a.bodies()[b].parent)
+    if (a.bodies()[b].num_joints > 0)
+      HB_THROW("generator map ", src, ": base.body '", map.base_body, "' moves in generator '",
+               mjcf_path, "' (body '", a.bodies()[b].name, "' has joint '",
+               a.joints()[a.bodies()[b].first_joint].name,
+               "'); the base must be fixed in the generator's world");
+  return base;
+}
+
+// Translation: the shift (in the fit root frame) that makes the align
+// keypoints' means coincide at the reference poses; `generator_markers` are
+// A's markers at its neutral pose, `root_first` the fit's root coordinate.
+Eigen::Vector3d AlignTranslation(const KinematicModel& fit, const GeneratorMap& map,
+                                 int root_first, const Eigen::Isometry3d& root_from_world,
+                                 const MarkerPoints& generator_markers) {
+  KinematicsResult rf;
+  fit.Evaluate(fit.NeutralCoordinates(), fit.UnitScales(), fit.ZeroOffsets(), false, &rf);
+  Eigen::Isometry3d world_from_root = Eigen::Isometry3d::Identity();
+  if (root_first >= 0) {
+    const int root_body = fit.joints()[fit.coordinates()[root_first].joint].body;
+    world_from_root.linear() = rf.frames.bodies[root_body].rotation;
+    world_from_root.translation() = rf.frames.bodies[root_body].position;
+  }
+  Eigen::Vector3d fit_mean = Eigen::Vector3d::Zero(), gen_mean = Eigen::Vector3d::Zero();
+  const std::vector<std::string> names = fit.KeypointNames();
+  for (const std::string& k : map.align) {
+    const auto it = std::find(names.begin(), names.end(), k);
+    if (it == names.end())
+      HB_THROW("generator map ", map.source, ": base.align: ",
+               UnknownNameMessage("keypoint", k, names));
+    const int j = static_cast<int>(it - names.begin());
+    fit_mean += world_from_root.inverse() * Eigen::Vector3d(rf.markers.row(j).transpose());
+    gen_mean += root_from_world * Eigen::Vector3d(generator_markers.row(j).transpose());
+  }
+  const double n = static_cast<double>(map.align.size());
+  return (fit_mean - gen_mean) / n;
+}
+
 }  // namespace
 
 GeneratorMap GeneratorMap::FromConfig(const ConfigNode& node) {
@@ -177,15 +300,8 @@ Generator Generator::Load(const std::string& mjcf_path, const GeneratorMap& map,
   g.fit_num_coordinates_ = fit.num_coordinates();
   g.fit_names_ = fit.CoordinateNames();
   g.terms_.assign(fit.num_coordinates(), Term{});
-  std::map<std::string, const GeneratorCoordinate*> lines;
-  for (const GeneratorCoordinate& c : map.coordinates) {
-    const std::string where = WhereOf(c.mark, src);
-    if (std::find(g.fit_names_.begin(), g.fit_names_.end(), c.coordinate) == g.fit_names_.end())
-      HB_THROW(where, ": ", UnknownNameMessage("coordinate of the fit model '" + fit.source() + "'",
-                                               c.coordinate, g.fit_names_));
-    if (!lines.emplace(c.coordinate, &c).second)
-      HB_THROW(where, ": coordinate '", c.coordinate, "' is mapped twice");
-  }
+  const std::map<std::string, const GeneratorCoordinate*> lines =
+      CoordinateLines(map, fit, g.fit_names_);
   std::set<int> used;
   for (int q = 0; q < fit.num_coordinates(); ++q) {
     const Coordinate& fc = fit.coordinates()[q];
@@ -210,29 +326,8 @@ Generator Generator::Load(const std::string& mjcf_path, const GeneratorMap& map,
     const GeneratorCoordinate& c = *line->second;
     if (c.joint.empty()) continue;
     const std::string where = WhereOf(c.mark, src);
-    // A's independent hinge `name`, as its coordinate index.
-    auto generator_coordinate = [&](const std::string& name) {
-      int ja = -1;
-      for (int j = 0; j < a.num_joints(); ++j)
-        if (a.joints()[j].name == name) ja = j;
-      if (ja < 0) {
-        std::vector<std::string> known;
-        for (const KinematicJoint& j : a.joints())
-          if (j.coordinate >= 0) known.push_back(j.name);
-        HB_THROW(where, ": coordinate '", fc.name, "': ",
-                 UnknownNameMessage("joint of generator '" + mjcf_path + "'", name, known));
-      }
-      const KinematicJoint& joint = a.joints()[ja];
-      if (joint.coordinate < 0)
-        HB_THROW(where, ": coordinate '", fc.name, "': joint '", name, "' of generator '",
-                 mjcf_path, "' is dependent (it follows a coupling); map an independent joint");
-      if (joint.kind != JointKind::kHinge)
-        HB_THROW(where, ": coordinate '", fc.name, "': joint '", name, "' of generator '",
-                 mjcf_path, "' is not a hinge");
-      return joint.coordinate;
-    };
     Term& t = g.terms_[q];
-    t.generator = generator_coordinate(c.joint);
+    t.generator = GeneratorJointCoordinate(a, c.joint, fc.name, where, mjcf_path);
     if (!used.insert(t.generator).second)
       HB_THROW(where, ": joint '", c.joint, "' of the generator is mapped from two coordinates "
                "(a joint that sums several coordinates takes the others through 'also')");
@@ -240,7 +335,7 @@ Generator Generator::Load(const std::string& mjcf_path, const GeneratorMap& map,
     t.scale = c.scale;
     t.offset = DegToRad(c.offset_deg);
     for (const GeneratorAlso& extra : c.also) {
-      const int k = generator_coordinate(extra.joint);
+      const int k = GeneratorJointCoordinate(a, extra.joint, fc.name, where, mjcf_path);
       if (k == t.generator)
         HB_THROW(where, ": coordinate '", fc.name, "': also names its own joint '", extra.joint, "'");
       t.also.emplace_back(k, extra.sign * extra.scale);
@@ -248,44 +343,10 @@ Generator Generator::Load(const std::string& mjcf_path, const GeneratorMap& map,
   }
 
   // Scale groups: the fit model's names (or none: the generator is not scaled).
-  const std::vector<ScaleGroup>& fit_groups = fit.scale_groups();
-  for (const ScaleGroup& ga : a.scale_groups()) {
-    int k = -1;
-    for (size_t i = 0; i < fit_groups.size(); ++i)
-      if (fit_groups[i].name == ga.name) k = static_cast<int>(i);
-    if (k < 0) {
-      std::vector<std::string> known;
-      for (const ScaleGroup& s : fit_groups) known.push_back(s.name);
-      HB_THROW("generator map ", src, ": marker_map.scale_groups: ",
-               UnknownNameMessage("scale group of the fit model", ga.name, known));
-    }
-    g.scale_from_fit_.push_back(k);
-  }
-  if (!a.scale_groups().empty())
-    for (const ScaleGroup& s : fit_groups) {
-      bool found = false;
-      for (const ScaleGroup& ga : a.scale_groups()) found = found || ga.name == s.name;
-      if (!found)
-        HB_THROW("generator map ", src, ": marker_map.scale_groups lacks the fit model's group '",
-                 s.name, "' (list every group, or none to leave the generator unscaled)");
-    }
+  g.scale_from_fit_ = ScaleFromFit(a, fit, src);
 
   // Base: a body fixed in A's world.
-  int base = -1;
-  for (int b = 0; b < a.num_bodies(); ++b)
-    if (a.bodies()[b].name == map.base_body) base = b;
-  if (base < 0) {
-    std::vector<std::string> known;
-    for (const KinematicBody& b : a.bodies()) known.push_back(b.name);
-    HB_THROW("generator map ", src, ": base.body: ",
-             UnknownNameMessage("body of generator '" + mjcf_path + "'", map.base_body, known));
-  }
-  for (int b = base; b > 0; b = a.bodies()[b].parent)
-    if (a.bodies()[b].num_joints > 0)
-      HB_THROW("generator map ", src, ": base.body '", map.base_body, "' moves in generator '",
-               mjcf_path, "' (body '", a.bodies()[b].name, "' has joint '",
-               a.joints()[a.bodies()[b].first_joint].name,
-               "'); the base must be fixed in the generator's world");
+  const int base = FixedBaseBody(a, map, mjcf_path);
   KinematicsResult ra;
   a.Evaluate(a.NeutralCoordinates(), a.UnitScales(), a.ZeroOffsets(), false, &ra);
   Eigen::Isometry3d world_from_base = Eigen::Isometry3d::Identity();
@@ -296,28 +357,9 @@ Generator Generator::Load(const std::string& mjcf_path, const GeneratorMap& map,
   g.root_from_world_ = root_from_base * world_from_base.inverse();
 
   // Translation: the align keypoints' means coincide at the reference poses.
-  if (!map.align.empty()) {
-    KinematicsResult rf;
-    fit.Evaluate(fit.NeutralCoordinates(), fit.UnitScales(), fit.ZeroOffsets(), false, &rf);
-    Eigen::Isometry3d world_from_root = Eigen::Isometry3d::Identity();
-    if (g.root_first_ >= 0) {
-      const int root_body = fit.joints()[fit.coordinates()[g.root_first_].joint].body;
-      world_from_root.linear() = rf.frames.bodies[root_body].rotation;
-      world_from_root.translation() = rf.frames.bodies[root_body].position;
-    }
-    Eigen::Vector3d fit_mean = Eigen::Vector3d::Zero(), gen_mean = Eigen::Vector3d::Zero();
-    const std::vector<std::string> names = fit.KeypointNames();
-    for (const std::string& k : map.align) {
-      const auto it = std::find(names.begin(), names.end(), k);
-      if (it == names.end())
-        HB_THROW("generator map ", src, ": base.align: ", UnknownNameMessage("keypoint", k, names));
-      const int j = static_cast<int>(it - names.begin());
-      fit_mean += world_from_root.inverse() * Eigen::Vector3d(rf.markers.row(j).transpose());
-      gen_mean += g.root_from_world_ * Eigen::Vector3d(ra.markers.row(j).transpose());
-    }
-    const double n = static_cast<double>(map.align.size());
-    g.root_from_world_.pretranslate((fit_mean - gen_mean) / n);
-  }
+  if (!map.align.empty())
+    g.root_from_world_.pretranslate(
+        AlignTranslation(fit, map, g.root_first_, g.root_from_world_, ra.markers));
   return g;
 }
 
