@@ -150,6 +150,150 @@ void Classify(const KinematicModel& model, const std::vector<std::vector<double>
   }
 }
 
+// Stages of AnalyzeObservability.
+
+// The gauge with its strengths cleared: only the gauge's unobserved entries
+// carry over; weakness is decided by the analysis.
+Observability StartFromGauge(const Observability& gauge, const ObservabilityOptions& options) {
+  Observability out = gauge;
+  out.marker_sigma_m = options.marker_sigma_m;
+  for (Determinacy& d : out.coordinates)
+    if (d == Determinacy::kWeak) d = Determinacy::kDetermined;
+  for (Determinacy& d : out.scales)
+    if (d == Determinacy::kWeak) d = Determinacy::kDetermined;
+  std::fill(out.coordinate_std.begin(), out.coordinate_std.end(), kNaN);
+  std::fill(out.coordinate_vif.begin(), out.coordinate_vif.end(), kNaN);
+  std::fill(out.scale_std.begin(), out.scale_std.end(), kNaN);
+  std::fill(out.scale_vif.begin(), out.scale_vif.end(), kNaN);
+  return out;
+}
+
+// The frames with a valid, finite fit, in order; marks in `marker_seen` [M]
+// the markers observed in one of them.
+std::vector<int> ValidFrames(const CoordinateTrajectoryRows& coordinates,
+                             const std::vector<PointStatus>& frame_status,
+                             const std::vector<bool>& observed_per_frame, int M,
+                             std::vector<bool>* marker_seen) {
+  std::vector<int> frames;
+  for (int t = 0; t < static_cast<int>(coordinates.rows()); ++t) {
+    if (frame_status[t] != PointStatus::kValid || !coordinates.row(t).allFinite()) continue;
+    frames.push_back(t);
+    for (int m = 0; m < M; ++m)
+      if (observed_per_frame[static_cast<size_t>(t) * M + m]) (*marker_seen)[m] = true;
+  }
+  return frames;
+}
+
+// The poses the model is linearised at: the fitted ones averaged over
+// +-smoothing_frames/2 valid frames, so that frame-to-frame jitter (detector
+// noise, tremor) does not count as motion that tells a still joint from a
+// constant offset of the markers distal to it.
+CoordinateTrajectoryRows LinearisationPoses(const CoordinateTrajectoryRows& coordinates,
+                                            const std::vector<int>& frames, int smoothing_frames) {
+  CoordinateTrajectoryRows poses = coordinates;
+  const int half = smoothing_frames / 2;
+  if (half > 0) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      Eigen::VectorXd sum = Eigen::VectorXd::Zero(coordinates.cols());
+      int n = 0;
+      for (size_t k = i >= static_cast<size_t>(half) ? i - half : 0; k < frames.size() && k <= i + half; ++k) {
+        if (std::abs(frames[k] - frames[i]) > half) continue;
+        sum += coordinates.row(frames[k]).transpose();
+        ++n;
+      }
+      poses.row(frames[i]) = (sum / n).transpose();
+    }
+  }
+  return poses;
+}
+
+// One frame's Jacobian blocks: coordinates (kept ones) and shared
+// parameters, rows of the markers seen in the frame, scaled by 1/sigma.
+struct FrameJacobians {
+  const KinematicModel& model;
+  const CoordinateTrajectoryRows& poses;  // linearisation poses
+  const Eigen::VectorXd& scales;
+  const MarkerPoints& offsets;
+  const std::vector<bool>& observed_per_frame;  // [T][M]
+  const std::vector<int>& kq;                   // kept coordinates
+  const std::vector<int>& ks;                   // kept scale groups
+  const std::vector<int>& offset_markers;       // markers whose offsets are shared parameters
+  int P;                                        // shared parameters: ks, then 3 per offset marker
+  double w;                                     // 1 / marker_sigma_m^2
+  KinematicsResult kin;                         // scratch
+
+  void Blocks(int t, Eigen::MatrixXd* Jq, Eigen::MatrixXd* Jp) {
+    const int M = model.num_markers();
+    model.Evaluate(poses.row(t).transpose(), scales, offsets, JacobianForm::kDense, &kin);
+    const size_t row0 = static_cast<size_t>(t) * M;
+    *Jq = std::sqrt(w) *
+          Columns(ObservedRows(kin.dmarkers_dcoordinates, observed_per_frame, row0), kq);
+    const Eigen::MatrixXd Js =
+        Columns(ObservedRows(kin.dmarkers_dscales, observed_per_frame, row0), ks);
+    Jp->setZero(Jq->rows(), P);
+    Jp->leftCols(ks.size()) = std::sqrt(w) * Js;
+    int r = 0;
+    for (int m = 0; m < M; ++m) {
+      if (!observed_per_frame[row0 + m]) continue;
+      const int k = static_cast<int>(std::find(offset_markers.begin(), offset_markers.end(), m) -
+                                     offset_markers.begin());
+      Jp->block(r, ks.size() + 3 * k, 3, 3) = std::sqrt(w) * kin.dmarker_doffset[m];
+      r += 3;
+    }
+  }
+};
+
+// Pass 1: the shared parameters' information with every frame's
+// coordinates eliminated (Schur complement), plus the offsets' prior; its
+// inverse into *Sinv, the diagonal of the data information into
+// *shared_alone, the frames whose coordinates are determined into *usable.
+// False when no frame (or no usable information) remains.
+bool SharedCovariance(FrameJacobians* f, const std::vector<int>& frames, double offset_sigma_m,
+                      std::vector<int>* usable, Eigen::MatrixXd* Sinv,
+                      Eigen::VectorXd* shared_alone) {
+  const int P = f->P;
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(P, P);
+  *shared_alone = Eigen::VectorXd::Zero(P);
+  for (int p = static_cast<int>(f->ks.size()); p < P; ++p)
+    S(p, p) = 1.0 / (offset_sigma_m * offset_sigma_m);
+  Eigen::MatrixXd Jq, Jp, Ainv;
+  for (int t : frames) {
+    f->Blocks(t, &Jq, &Jp);
+    if (!InverseSpd(Jq.transpose() * Jq, &Ainv)) continue;
+    usable->push_back(t);
+    const Eigen::MatrixXd C = Jq.transpose() * Jp;
+    S += Jp.transpose() * Jp - C.transpose() * Ainv * C;
+    *shared_alone += Jp.colwise().squaredNorm().transpose();
+  }
+  return !usable->empty() && InverseSpd(0.5 * (S + S.transpose()), Sinv);
+}
+
+// Pass 2, on up to max_frames of the usable frames: each frame's
+// coordinates' marginal covariance A^-1 + A^-1 C S^-1 C^T A^-1, whose
+// diagonal gives per kept coordinate one std and one VIF sample per frame.
+void CoordinateCovariances(FrameJacobians* f, const std::vector<int>& usable, int max_frames,
+                           const Eigen::MatrixXd& Sinv, std::vector<std::vector<double>>* qvif,
+                           std::vector<std::vector<double>>* qstd) {
+  std::vector<int> picked = usable;
+  if (static_cast<int>(picked.size()) > max_frames) {
+    picked.clear();
+    for (int i = 0; i < max_frames; ++i)
+      picked.push_back(usable[static_cast<size_t>(i) * usable.size() / max_frames]);
+  }
+  Eigen::MatrixXd Jq, Jp, Ainv;
+  for (int t : picked) {
+    f->Blocks(t, &Jq, &Jp);
+    const Eigen::MatrixXd A = Jq.transpose() * Jq;
+    InverseSpd(A, &Ainv);
+    const Eigen::MatrixXd AC = Ainv * (Jq.transpose() * Jp);
+    const Eigen::MatrixXd cov = Ainv + AC * Sinv * AC.transpose();
+    for (size_t i = 0; i < f->kq.size(); ++i) {
+      (*qstd)[i].push_back(std::sqrt(cov(i, i)));
+      (*qvif)[i].push_back(cov(i, i) * A(i, i));
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<int> Observability::UnobservedCoordinates() const { return Unobserved(coordinates); }
@@ -233,119 +377,43 @@ Observability AnalyzeObservability(
     HB_THROW("AnalyzeObservability: sizes do not match (", T, " x ", coordinates.cols(),
              " coordinates, ", frame_status.size(), " statuses, ", observed_per_frame.size(),
              " observed flags for ", M, " markers)");
-  Observability out = gauge;
-  out.marker_sigma_m = options.marker_sigma_m;
-  // Only the gauge's unobserved entries carry over; weakness is decided here.
-  for (Determinacy& d : out.coordinates)
-    if (d == Determinacy::kWeak) d = Determinacy::kDetermined;
-  for (Determinacy& d : out.scales)
-    if (d == Determinacy::kWeak) d = Determinacy::kDetermined;
-  std::fill(out.coordinate_std.begin(), out.coordinate_std.end(), kNaN);
-  std::fill(out.coordinate_vif.begin(), out.coordinate_vif.end(), kNaN);
-  std::fill(out.scale_std.begin(), out.scale_std.end(), kNaN);
-  std::fill(out.scale_vif.begin(), out.scale_vif.end(), kNaN);
+  Observability out = StartFromGauge(gauge, options);
 
   const std::vector<int> kq = Kept(gauge.coordinates), ks = Kept(gauge.scales);
-  std::vector<int> frames;
   std::vector<bool> marker_seen(M, false);
-  for (int t = 0; t < T; ++t) {
-    if (frame_status[t] != PointStatus::kValid || !coordinates.row(t).allFinite()) continue;
-    frames.push_back(t);
-    for (int m = 0; m < M; ++m)
-      if (observed_per_frame[static_cast<size_t>(t) * M + m]) marker_seen[m] = true;
-  }
-  // The poses the model is linearised at: the fitted ones averaged over
-  // +-smoothing_frames/2 valid frames, so that frame-to-frame jitter (detector
-  // noise, tremor) does not count as motion that tells a still joint from a
-  // constant offset of the markers distal to it.
-  CoordinateTrajectoryRows poses = coordinates;
-  const int half = options.smoothing_frames / 2;
-  if (half > 0) {
-    for (size_t i = 0; i < frames.size(); ++i) {
-      Eigen::VectorXd sum = Eigen::VectorXd::Zero(Q);
-      int n = 0;
-      for (size_t k = i >= static_cast<size_t>(half) ? i - half : 0; k < frames.size() && k <= i + half; ++k) {
-        if (std::abs(frames[k] - frames[i]) > half) continue;
-        sum += coordinates.row(frames[k]).transpose();
-        ++n;
-      }
-      poses.row(frames[i]) = (sum / n).transpose();
-    }
-  }
+  const std::vector<int> frames =
+      ValidFrames(coordinates, frame_status, observed_per_frame, M, &marker_seen);
+  const CoordinateTrajectoryRows poses =
+      LinearisationPoses(coordinates, frames, options.smoothing_frames);
   // The parameters shared by every frame: the kept scale groups, then the
   // offsets (3 each) of the markers seen in some frame.
   std::vector<int> offset_markers;
   for (int m = 0; m < M; ++m)
     if (marker_seen[m]) offset_markers.push_back(m);
-  const int P = static_cast<int>(ks.size() + 3 * offset_markers.size());
-  const double w = 1.0 / (options.marker_sigma_m * options.marker_sigma_m);
+  FrameJacobians jacobians{model,
+                           poses,
+                           scales,
+                           offsets,
+                           observed_per_frame,
+                           kq,
+                           ks,
+                           offset_markers,
+                           static_cast<int>(ks.size() + 3 * offset_markers.size()),
+                           1.0 / (options.marker_sigma_m * options.marker_sigma_m),
+                           {}};
 
-  // One frame's Jacobian blocks: coordinates (kept ones) and shared
-  // parameters, rows of the markers seen in the frame, scaled by 1/sigma.
-  KinematicsResult kin;
-  auto frame_blocks = [&](int t, Eigen::MatrixXd* Jq, Eigen::MatrixXd* Jp) {
-    model.Evaluate(poses.row(t).transpose(), scales, offsets, JacobianForm::kDense, &kin);
-    const size_t row0 = static_cast<size_t>(t) * M;
-    *Jq = std::sqrt(w) *
-          Columns(ObservedRows(kin.dmarkers_dcoordinates, observed_per_frame, row0), kq);
-    const Eigen::MatrixXd Js =
-        Columns(ObservedRows(kin.dmarkers_dscales, observed_per_frame, row0), ks);
-    Jp->setZero(Jq->rows(), P);
-    Jp->leftCols(ks.size()) = std::sqrt(w) * Js;
-    int r = 0;
-    for (int m = 0; m < M; ++m) {
-      if (!observed_per_frame[row0 + m]) continue;
-      const int k = static_cast<int>(std::find(offset_markers.begin(), offset_markers.end(), m) -
-                                     offset_markers.begin());
-      Jp->block(r, ks.size() + 3 * k, 3, 3) = std::sqrt(w) * kin.dmarker_doffset[m];
-      r += 3;
-    }
-  };
-
-  // Pass 1: the shared parameters' information with every frame's
-  // coordinates eliminated (Schur complement), plus the offsets' prior.
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(P, P);
-  Eigen::VectorXd shared_alone = Eigen::VectorXd::Zero(P);  // diagonal of the data information
-  for (int p = static_cast<int>(ks.size()); p < P; ++p)
-    S(p, p) = 1.0 / (options.offset_sigma_m * options.offset_sigma_m);
   std::vector<int> usable;
-  Eigen::MatrixXd Jq, Jp, Ainv;
-  for (int t : frames) {
-    frame_blocks(t, &Jq, &Jp);
-    if (!InverseSpd(Jq.transpose() * Jq, &Ainv)) continue;
-    usable.push_back(t);
-    const Eigen::MatrixXd C = Jq.transpose() * Jp;
-    S += Jp.transpose() * Jp - C.transpose() * Ainv * C;
-    shared_alone += Jp.colwise().squaredNorm().transpose();
-  }
   Eigen::MatrixXd Sinv;
-  const bool shared_ok = !usable.empty() && InverseSpd(0.5 * (S + S.transpose()), &Sinv);
-  if (!shared_ok) return out;  // no frame (or no usable information): strengths unknown
+  Eigen::VectorXd shared_alone;
+  if (!SharedCovariance(&jacobians, frames, options.offset_sigma_m, &usable, &Sinv, &shared_alone))
+    return out;  // no frame (or no usable information): strengths unknown
   for (size_t i = 0; i < ks.size(); ++i) {
     out.scale_std[ks[i]] = std::sqrt(Sinv(i, i));
     out.scale_vif[ks[i]] = Sinv(i, i) * shared_alone[i];
   }
 
-  // Pass 2, on up to max_frames of the usable frames: each frame's
-  // coordinates' marginal covariance A^-1 + A^-1 C S^-1 C^T A^-1.
-  std::vector<int> picked = usable;
-  if (static_cast<int>(picked.size()) > options.max_frames) {
-    picked.clear();
-    for (int i = 0; i < options.max_frames; ++i)
-      picked.push_back(usable[static_cast<size_t>(i) * usable.size() / options.max_frames]);
-  }
   std::vector<std::vector<double>> qvif(kq.size()), qstd(kq.size());
-  for (int t : picked) {
-    frame_blocks(t, &Jq, &Jp);
-    const Eigen::MatrixXd A = Jq.transpose() * Jq;
-    InverseSpd(A, &Ainv);
-    const Eigen::MatrixXd AC = Ainv * (Jq.transpose() * Jp);
-    const Eigen::MatrixXd cov = Ainv + AC * Sinv * AC.transpose();
-    for (size_t i = 0; i < kq.size(); ++i) {
-      qstd[i].push_back(std::sqrt(cov(i, i)));
-      qvif[i].push_back(cov(i, i) * A(i, i));
-    }
-  }
+  CoordinateCovariances(&jacobians, usable, options.max_frames, Sinv, &qvif, &qstd);
   Classify(model, qvif, qstd, kq, options.weak_std_deg, &out.coordinates, &out.coordinate_std,
            &out.coordinate_vif);
   return out;
