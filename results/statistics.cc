@@ -251,6 +251,95 @@ std::vector<uint64_t> WilcoxonExactCounts(int n) {
   return counts;
 }
 
+namespace {
+
+// Stages of WilcoxonSignedRank.
+
+// Chooses the method: true for the exact p-value, which needs untied,
+// non-zero differences (r's n_zero, has_ties and n_used are set). With
+// method exact and these missing, says why in r->note.
+bool ExactWilcoxon(const WilcoxonOptions& options, WilcoxonResult* r) {
+  const bool exact_possible = r->n_zero == 0 && !r->has_ties && r->n_used <= options.max_exact_n;
+  bool exact = false;
+  if (options.method == WilcoxonMethod::kAuto) {
+    exact = exact_possible;
+  } else if (options.method == WilcoxonMethod::kExact) {
+    exact = exact_possible;
+    if (!exact) {
+      std::vector<std::string> why;
+      if (r->n_zero > 0) why.push_back(StrCat(r->n_zero, " zero differences"));
+      if (r->has_ties) why.push_back("tied |differences|");
+      if (r->n_used > options.max_exact_n)
+        why.push_back(StrCat("n_used = ", r->n_used, " > max_exact_n = ", options.max_exact_n));
+      r->note = StrCat("exact p-value not available (", Join(why, ", "),
+                       "): used the normal approximation");
+    }
+  }
+  return exact;
+}
+
+// The exact p-value of R+ = r_plus for n_used untied, non-zero differences.
+double WilcoxonExactP(int n_used, double r_plus, Alternative alternative) {
+  const std::vector<uint64_t> counts = WilcoxonExactCounts(n_used);
+  const int max_sum = static_cast<int>(counts.size()) - 1;
+  const int rp = static_cast<int>(std::lround(r_plus));
+  // Integer tail sums are exact; one rounding when scaled by 2^-n.
+  uint64_t le = 0, ge = 0;
+  for (int s = 0; s <= rp; ++s) le += counts[s];
+  for (int s = rp; s <= max_sum; ++s) ge += counts[s];
+  const double p_le = std::ldexp(static_cast<double>(le), -n_used);
+  const double p_ge = std::ldexp(static_cast<double>(ge), -n_used);
+  double p = 0;
+  switch (alternative) {
+    case Alternative::kTwoSided:
+      p = 2 * rp == max_sum ? 1.0 : 2 * std::min(p_le, p_ge);
+      break;
+    case Alternative::kGreater: p = p_ge; break;
+    case Alternative::kLess: p = p_le; break;
+  }
+  return std::min(1.0, p);
+}
+
+// The normal approximation of the statistic `stat` (with the tie and
+// continuity corrections the options ask for): method, z, p-value and a note
+// when n_used is small.
+void WilcoxonNormalApproximation(double stat, const std::vector<int>& tie_sizes,
+                                 const WilcoxonOptions& options, WilcoxonResult* r) {
+  r->method_used = WilcoxonMethod::kApprox;
+  r->continuity_correction = options.continuity_correction;
+  r->tie_correction = options.tie_correction;
+  const double nu = r->n_used;
+  const double mean = nu * (nu + 1) / 4;
+  double var24 = nu * (nu + 1) * (2 * nu + 1);
+  if (options.tie_correction)
+    for (int t : tie_sizes) var24 -= 0.5 * t * (static_cast<double>(t) * t - 1);
+  const double sd = std::sqrt(var24 / 24);
+  double shift = 0;
+  if (options.continuity_correction) {
+    switch (options.alternative) {
+      case Alternative::kTwoSided:
+        shift = stat > mean ? 0.5 : (stat < mean ? -0.5 : 0.0);
+        break;
+      case Alternative::kGreater: shift = 0.5; break;
+      case Alternative::kLess: shift = -0.5; break;
+    }
+  }
+  const double z = (stat - mean - shift) / sd;
+  r->z = z;
+  switch (options.alternative) {
+    case Alternative::kTwoSided: r->p_value = std::min(1.0, 2 * NormalSf(std::fabs(z))); break;
+    case Alternative::kGreater: r->p_value = NormalSf(z); break;
+    case Alternative::kLess: r->p_value = NormalCdf(z); break;
+  }
+  if (r->n_used < 10) {
+    if (!r->note.empty()) r->note += "; ";
+    r->note += StrCat("normal approximation with only ", r->n_used,
+                      " non-zero differences is inaccurate");
+  }
+}
+
+}  // namespace
+
 WilcoxonResult WilcoxonSignedRank(const std::vector<double>& a,
                                   const std::vector<double>& b,
                                   const WilcoxonOptions& options) {
@@ -292,80 +381,14 @@ WilcoxonResult WilcoxonSignedRank(const std::vector<double>& a,
       options.alternative == Alternative::kTwoSided ? std::min(r_plus, r_minus) : r_plus;
   r.statistic = stat;
 
-  // Choose the method; exact needs untied, non-zero differences.
-  const bool exact_possible = r.n_zero == 0 && !r.has_ties && r.n_used <= options.max_exact_n;
-  bool exact = false;
-  if (options.method == WilcoxonMethod::kAuto) {
-    exact = exact_possible;
-  } else if (options.method == WilcoxonMethod::kExact) {
-    exact = exact_possible;
-    if (!exact) {
-      std::vector<std::string> why;
-      if (r.n_zero > 0) why.push_back(StrCat(r.n_zero, " zero differences"));
-      if (r.has_ties) why.push_back("tied |differences|");
-      if (r.n_used > options.max_exact_n)
-        why.push_back(StrCat("n_used = ", r.n_used, " > max_exact_n = ", options.max_exact_n));
-      r.note = StrCat("exact p-value not available (", Join(why, ", "),
-                      "): used the normal approximation");
-    }
-  }
-
-  if (exact) {
+  if (ExactWilcoxon(options, &r)) {
     r.method_used = WilcoxonMethod::kExact;
     r.continuity_correction = false;
     r.tie_correction = false;
-    const std::vector<uint64_t> counts = WilcoxonExactCounts(r.n_used);
-    const int max_sum = static_cast<int>(counts.size()) - 1;
-    const int rp = static_cast<int>(std::lround(r_plus));
-    // Integer tail sums are exact; one rounding when scaled by 2^-n.
-    uint64_t le = 0, ge = 0;
-    for (int s = 0; s <= rp; ++s) le += counts[s];
-    for (int s = rp; s <= max_sum; ++s) ge += counts[s];
-    const double p_le = std::ldexp(static_cast<double>(le), -r.n_used);
-    const double p_ge = std::ldexp(static_cast<double>(ge), -r.n_used);
-    double p = 0;
-    switch (options.alternative) {
-      case Alternative::kTwoSided:
-        p = 2 * rp == max_sum ? 1.0 : 2 * std::min(p_le, p_ge);
-        break;
-      case Alternative::kGreater: p = p_ge; break;
-      case Alternative::kLess: p = p_le; break;
-    }
-    r.p_value = std::min(1.0, p);
+    r.p_value = WilcoxonExactP(r.n_used, r_plus, options.alternative);
     return r;
   }
-
-  r.method_used = WilcoxonMethod::kApprox;
-  r.continuity_correction = options.continuity_correction;
-  r.tie_correction = options.tie_correction;
-  const double nu = r.n_used;
-  const double mean = nu * (nu + 1) / 4;
-  double var24 = nu * (nu + 1) * (2 * nu + 1);
-  if (options.tie_correction)
-    for (int t : tie_sizes) var24 -= 0.5 * t * (static_cast<double>(t) * t - 1);
-  const double sd = std::sqrt(var24 / 24);
-  double shift = 0;
-  if (options.continuity_correction) {
-    switch (options.alternative) {
-      case Alternative::kTwoSided:
-        shift = stat > mean ? 0.5 : (stat < mean ? -0.5 : 0.0);
-        break;
-      case Alternative::kGreater: shift = 0.5; break;
-      case Alternative::kLess: shift = -0.5; break;
-    }
-  }
-  const double z = (stat - mean - shift) / sd;
-  r.z = z;
-  switch (options.alternative) {
-    case Alternative::kTwoSided: r.p_value = std::min(1.0, 2 * NormalSf(std::fabs(z))); break;
-    case Alternative::kGreater: r.p_value = NormalSf(z); break;
-    case Alternative::kLess: r.p_value = NormalCdf(z); break;
-  }
-  if (r.n_used < 10) {
-    if (!r.note.empty()) r.note += "; ";
-    r.note += StrCat("normal approximation with only ", r.n_used,
-                     " non-zero differences is inaccurate");
-  }
+  WilcoxonNormalApproximation(stat, tie_sizes, options, &r);
   return r;
 }
 
