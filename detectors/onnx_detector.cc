@@ -549,6 +549,98 @@ bool CropOf(const OnnxDetectorOptions& o, Box box, const cv::Mat& frame, const s
   return true;
 }
 
+// Stages of OnnxDetector::DetectWithNotes.
+
+// For each keypoint of `set`, its index among the model's keypoints (-1:
+// the model lacks it); an error when the model has none of them.
+std::vector<int> ModelIndices(const KeypointSet& set, const std::vector<std::string>& model_names) {
+  std::vector<int> from_model(set.size(), -1);
+  int mapped = 0;
+  for (int j = 0; j < set.size(); ++j) {
+    const auto it = std::find(model_names.begin(), model_names.end(), set.Name(j));
+    if (it != model_names.end()) {
+      from_model[j] = static_cast<int>(it - model_names.begin());
+      ++mapped;
+    }
+  }
+  if (mapped == 0)
+    HB_THROW("onnx: no keypoint of set '", set.name(), "' is a model keypoint (",
+             Join(model_names, ", "), ")");
+  return from_model;
+}
+
+// The box detector's detections on the trial's frames, its notes into
+// *box_notes and into *box_index the box keypoints whose extent is the box.
+Observations2D BoxDetections(const OnnxDetectorOptions& o, const DetectorInput& input,
+                             std::vector<std::string>* box_notes, std::vector<int>* box_index) {
+  const KeypointSet box_set = BoxKeypointSet(o);
+  DetectorInput box_input = input;
+  box_input.keypoints = &box_set;
+  box_input.ground_truth = nullptr;
+  // The box detections may cover fewer frames than the trial (the frames
+  // after them have no box, or a tracked one).
+  box_input.num_frames = 0;
+  const Observations2D boxes =
+      PrecomputedDetector(BoxOptions(o)).DetectWithNotes(box_input, box_notes);
+  for (const std::string& k : o.box_keypoints) box_index->push_back(box_set.IndexOf(k));
+  if (box_index->empty())
+    for (int j = 0; j < box_set.size(); ++j) box_index->push_back(j);
+  return boxes;
+}
+
+// One frame source per camera's video; errors name the camera.
+std::vector<std::unique_ptr<FrameSource>> OpenFrameSources(const DetectorInput& input) {
+  const Rig& rig = *input.rig;
+  std::vector<std::unique_ptr<FrameSource>> sources(rig.size());
+  for (size_t c = 0; c < rig.size(); ++c) {
+    try {
+      sources[c] = FrameSource::Open(input.video_paths[c]);
+    } catch (const Error& e) {
+      HB_THROW("onnx: camera '", rig[c].name(), "': ", e.what());
+    }
+  }
+  return sources;
+}
+
+// Frame t of every camera's video into (*frames)[c]; a video that ends is
+// recorded in (*counts)[c].ended_at, or is an error when the trial's frame
+// count T is known.
+void ReadFrames(const DetectorInput& input, int t, int T,
+                std::vector<std::unique_ptr<FrameSource>>* sources, std::vector<cv::Mat>* frames,
+                std::vector<CameraCounts>* counts) {
+  const Rig& rig = *input.rig;
+  for (size_t c = 0; c < rig.size(); ++c) {
+    if ((*counts)[c].ended_at >= 0 || (*sources)[c]->Next(&(*frames)[c])) continue;
+    // A recording's frame count is the longest video's as its container
+    // reports it: a camera that stopped earlier has empty frames after its
+    // end (said in the notes). A known count (synthetic trials) must be met.
+    if (!input.num_frames_estimated)
+      HB_THROW("onnx: camera '", rig[c].name(), "': ", input.video_paths[c], " ends after ", t,
+               " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
+    (*counts)[c].ended_at = t;
+  }
+}
+
+// Per camera, where its boxes came from and what became of them, for the notes.
+std::vector<std::string> CameraNotes(const DetectorInput& input,
+                                     const std::vector<CameraCounts>& counts, int T) {
+  const Rig& rig = *input.rig;
+  std::vector<std::string> camera_notes;
+  for (size_t c = 0; c < rig.size(); ++c) {
+    const CameraCounts& n = counts[c];
+    camera_notes.push_back(StrCat(
+        rig[c].name(), ": ", n.from_box, " from the box detector, ", n.reprojected,
+        " reprojected, ", n.tracked, " tracked, ", n.no_box, " without a box, ", n.clamped,
+        " clamped to the image, ", n.outside, " outside it",
+        n.ended_at >= 0
+            ? StrCat("; ", input.video_paths[c], " ends after ", n.ended_at,
+                     " frames of the trial's ", T, " (the longest video's count): frames ",
+                     n.ended_at, "..", T - 1, " are empty")
+            : std::string()));
+  }
+  return camera_notes;
+}
+
 }  // namespace
 
 Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
@@ -566,64 +658,24 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
   const std::vector<std::string> model_names = ModelKeypoints(o);
   const int K = static_cast<int>(model_names.size());
   const KeypointSet& set = *input.keypoints;
-  std::vector<int> from_model(set.size(), -1);
-  int mapped = 0;
-  for (int j = 0; j < set.size(); ++j) {
-    const auto it = std::find(model_names.begin(), model_names.end(), set.Name(j));
-    if (it != model_names.end()) {
-      from_model[j] = static_cast<int>(it - model_names.begin());
-      ++mapped;
-    }
-  }
-  if (mapped == 0)
-    HB_THROW("onnx: no keypoint of set '", set.name(), "' is a model keypoint (",
-             Join(model_names, ", "), ")");
+  const std::vector<int> from_model = ModelIndices(set, model_names);
 
-  // The box detector's detections on the trial's frames.
-  const KeypointSet box_set = BoxKeypointSet(o);
-  DetectorInput box_input = input;
-  box_input.keypoints = &box_set;
-  box_input.ground_truth = nullptr;
-  // The box detections may cover fewer frames than the trial (the frames
-  // after them have no box, or a tracked one).
-  box_input.num_frames = 0;
   std::vector<std::string> box_notes;
-  const Observations2D boxes =
-      PrecomputedDetector(BoxOptions(o)).DetectWithNotes(box_input, &box_notes);
-  const int T = input.num_frames > 0 ? input.num_frames : boxes.num_frames();
   std::vector<int> box_index;
-  for (const std::string& k : o.box_keypoints) box_index.push_back(box_set.IndexOf(k));
-  if (box_index.empty())
-    for (int j = 0; j < box_set.size(); ++j) box_index.push_back(j);
+  const Observations2D boxes = BoxDetections(o, input, &box_notes, &box_index);
+  const int T = input.num_frames > 0 ? input.num_frames : boxes.num_frames();
 
   Observations2D out(T, static_cast<int>(C), set, input.fps_hz);
   const bool tty = o.progress && isatty(fileno(stderr));
-  const int W = o.input_width, H = o.input_height;
 
-  std::vector<std::unique_ptr<FrameSource>> sources(C);
-  for (size_t c = 0; c < C; ++c) {
-    try {
-      sources[c] = FrameSource::Open(input.video_paths[c]);
-    } catch (const Error& e) {
-      HB_THROW("onnx: camera '", rig[c].name(), "': ", e.what());
-    }
-  }
+  std::vector<std::unique_ptr<FrameSource>> sources = OpenFrameSources(input);
   std::vector<CameraCounts> counts(C);
   CropBatch batch(o, &network, model_path, from_model, K, &out);
   std::vector<cv::Mat> frames(C);
   // Frame by frame over the cameras: a box reprojected from the previous
   // frame needs every camera's detections of that frame.
   for (int t = 0; t < T; ++t) {
-    for (size_t c = 0; c < C; ++c) {
-      if (counts[c].ended_at >= 0 || sources[c]->Next(&frames[c])) continue;
-      // A recording's frame count is the longest video's as its container
-      // reports it: a camera that stopped earlier has empty frames after its
-      // end (said in the notes). A known count (synthetic trials) must be met.
-      if (!input.num_frames_estimated)
-        HB_THROW("onnx: camera '", rig[c].name(), "': ", input.video_paths[c], " ends after ", t,
-                 " frames, but the trial has ", T, " (frame ", t, " cannot be read)");
-      counts[c].ended_at = t;
-    }
+    ReadFrames(input, t, T, &sources, &frames, &counts);
     if (tty && (t % 10 == 0 || t + 1 == T)) {
       std::fprintf(stderr, "\ronnx: frame %d/%d (%zu cameras) ", t + 1, T, C);
       std::fflush(stderr);
@@ -643,23 +695,11 @@ Observations2D OnnxDetector::DetectWithNotes(const DetectorInput& input,
   batch.Run();
   if (tty) std::fprintf(stderr, "\n");
   if (notes) {
-    std::vector<std::string> camera_notes;
-    for (size_t c = 0; c < C; ++c) {
-      const CameraCounts& n = counts[c];
-      camera_notes.push_back(StrCat(
-          rig[c].name(), ": ", n.from_box, " from the box detector, ", n.reprojected,
-          " reprojected, ", n.tracked, " tracked, ", n.no_box, " without a box, ", n.clamped,
-          " clamped to the image, ", n.outside, " outside it",
-          n.ended_at >= 0
-              ? StrCat("; ", input.video_paths[c], " ends after ", n.ended_at,
-                       " frames of the trial's ", T, " (the longest video's count): frames ",
-                       n.ended_at, "..", T - 1, " are empty")
-              : std::string()));
-    }
     notes->clear();
     notes->push_back(StrCat("onnx: ", model_path, " (", network.simcc ? "simcc" : "heatmap",
-                            ", input ", W, "x", H, "), ", T, " frames; crops per camera: ",
-                            Join(camera_notes, "; ")));
+                            ", input ", o.input_width, "x", o.input_height, "), ", T,
+                            " frames; crops per camera: ",
+                            Join(CameraNotes(input, counts, T), "; ")));
     for (const std::string& n : box_notes) notes->push_back("box detector: " + n);
   }
   return out;
