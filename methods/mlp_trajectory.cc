@@ -41,6 +41,98 @@ Mlp CheckedMlp(const MlpTrajectoryOptions& options, int num_coordinates) {
   return Mlp(2 * options.encoding_frequencies, options.hidden_widths, std::max(1, num_coordinates));
 }
 
+// Stages of the MlpTrajectoryProblem constructor.
+
+// The inputs' sizes and values, checked against the model and the rig.
+void CheckProblemInputs(const Observations2D& observations, const Rig& rig,
+                        const KinematicModel& model, const ModelFit& init,
+                        const ReprojectionObjectiveOptions& objective) {
+  const int T = observations.num_frames();
+  const int Q = model.num_coordinates();
+  const int G = model.num_scales();
+  const int M = model.num_markers();
+  if (T < 2) HB_THROW("MLP trajectory: needs at least 2 frames, got ", T);
+  if (Q < 1) HB_THROW("MLP trajectory: model '", model.name(), "' has no coordinates");
+  if (observations.num_cameras() != static_cast<int>(rig.size()))
+    HB_THROW("MLP trajectory: the observations have ", observations.num_cameras(),
+             " cameras, the rig has ", rig.size());
+  if (init.coordinates.rows() != T || init.coordinates.cols() != Q)
+    HB_THROW("MLP trajectory: init has ", init.coordinates.rows(), " x ", init.coordinates.cols(),
+             " coordinates, expected ", T, " frames x ", Q, " coordinates of model '", model.name(),
+             "'");
+  if (init.scales.size() != G)
+    HB_THROW("MLP trajectory: init has ", init.scales.size(), " scales, model '", model.name(),
+             "' has ", G, " scale groups");
+  if (init.offsets.rows() != M)
+    HB_THROW("MLP trajectory: init has ", init.offsets.rows(), " marker offsets, model '",
+             model.name(), "' has ", M, " markers");
+  if (static_cast<int>(init.frame_status.size()) != T)
+    HB_THROW("MLP trajectory: init has ", init.frame_status.size(), " frame statuses for ", T,
+             " frames");
+  if (!init.scales.allFinite() || !init.offsets.allFinite())
+    HB_THROW("MLP trajectory: init scales or offsets are not finite");
+  if (!(objective.huber_px > 0))
+    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", objective.huber_px,
+             ". Violated constraint: huber_px > 0");
+  if (!(objective.offset_weight >= 0))
+    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", objective.offset_weight,
+             ". Violated constraint: offset_weight >= 0");
+}
+
+// The output map of coordinate i: its range, the init's mean and spread over
+// the usable frames (row i of `target` [Q x T], `usable` of them flagged), the
+// unit of its pretraining loss and the output bias that starts it at the mean.
+struct CoordinateOutput {
+  double lower, upper, mean, spread, target_unit, bias;
+  bool bounded;
+};
+
+CoordinateOutput OutputOfCoordinate(const Coordinate& c, const Eigen::MatrixXd& target, int i,
+                                    const std::vector<bool>& target_usable, int usable) {
+  CoordinateOutput out;
+  double sum = 0, sum2 = 0;
+  for (int t = 0; t < static_cast<int>(target.cols()); ++t)
+    if (target_usable[t]) {
+      sum += target(i, t);
+      sum2 += target(i, t) * target(i, t);
+    }
+  const double mean = sum / usable;
+  const double stddev = std::sqrt(std::max(0.0, sum2 / usable - mean * mean));
+  const bool metres = c.unit == CoordinateUnit::kMetre;
+  out.target_unit = metres ? kPretrainUnitM : 1.0;
+  out.lower = c.lower;
+  out.upper = c.upper;
+  out.mean = mean;
+  out.spread = std::max(stddev, metres ? kMinSpreadM : kMinSpreadRad);
+  out.bounded = c.limited && std::isfinite(c.lower) && std::isfinite(c.upper) && c.upper > c.lower;
+  if (out.bounded) {
+    const double u = std::clamp((mean - c.lower) / (c.upper - c.lower), 0.01, 0.99);
+    out.bias = std::log(u / (1 - u));
+  } else {
+    out.bias = 0;
+  }
+  return out;
+}
+
+// Per frame: valid when it has a usable detection of a keypoint with a
+// marker, else interpolated by the network.
+std::vector<PointStatus> ObservedFrameStatus(const Observations2D& observations,
+                                             const std::vector<int>& keypoint_marker,
+                                             const ReprojectionObjectiveOptions& objective) {
+  const int T = observations.num_frames();
+  std::vector<PointStatus> frame_status(T, PointStatus::kInterpolated);
+  for (int t = 0; t < T; ++t)
+    for (int c = 0; c < observations.num_cameras() && frame_status[t] != PointStatus::kValid; ++c)
+      for (int j = 0; j < observations.num_keypoints(); ++j) {
+        const Detection2D& d = observations.at(t, c, j);
+        if (keypoint_marker[j] >= 0 && UsesDetection(d, objective)) {
+          frame_status[t] = PointStatus::kValid;
+          break;
+        }
+      }
+  return frame_status;
+}
+
 }  // namespace
 
 const OptionFields<MlpTrajectoryOptions>& MlpTrajectoryOptions::Fields() {
@@ -232,32 +324,7 @@ MlpTrajectoryProblem::MlpTrajectoryProblem(const Observations2D& observations, c
   const int Q = model.num_coordinates();
   const int G = model.num_scales();
   const int M = model.num_markers();
-  if (T < 2) HB_THROW("MLP trajectory: needs at least 2 frames, got ", T);
-  if (Q < 1) HB_THROW("MLP trajectory: model '", model.name(), "' has no coordinates");
-  if (observations.num_cameras() != static_cast<int>(rig.size()))
-    HB_THROW("MLP trajectory: the observations have ", observations.num_cameras(),
-             " cameras, the rig has ", rig.size());
-  if (init.coordinates.rows() != T || init.coordinates.cols() != Q)
-    HB_THROW("MLP trajectory: init has ", init.coordinates.rows(), " x ", init.coordinates.cols(),
-             " coordinates, expected ", T, " frames x ", Q, " coordinates of model '", model.name(),
-             "'");
-  if (init.scales.size() != G)
-    HB_THROW("MLP trajectory: init has ", init.scales.size(), " scales, model '", model.name(),
-             "' has ", G, " scale groups");
-  if (init.offsets.rows() != M)
-    HB_THROW("MLP trajectory: init has ", init.offsets.rows(), " marker offsets, model '",
-             model.name(), "' has ", M, " markers");
-  if (static_cast<int>(init.frame_status.size()) != T)
-    HB_THROW("MLP trajectory: init has ", init.frame_status.size(), " frame statuses for ", T,
-             " frames");
-  if (!init.scales.allFinite() || !init.offsets.allFinite())
-    HB_THROW("MLP trajectory: init scales or offsets are not finite");
-  if (!(objective_.huber_px > 0))
-    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", objective_.huber_px,
-             ". Violated constraint: huber_px > 0");
-  if (!(objective_.offset_weight >= 0))
-    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", objective_.offset_weight,
-             ". Violated constraint: offset_weight >= 0");
+  CheckProblemInputs(observations, rig, model, init, objective_);
 
   encoding_ = PositionalEncoding(PrescaledTime(observations.timestamps_s()),
                                  EncodingFrequencies(options.encoding_frequencies, T));
@@ -286,28 +353,15 @@ MlpTrajectoryProblem::MlpTrajectoryProblem(const Observations2D& observations, c
   target_unit_.resize(Q);
   Eigen::VectorXd output_bias(Q);
   for (int i = 0; i < Q; ++i) {
-    const Coordinate& c = model.coordinates()[i];
-    double sum = 0, sum2 = 0;
-    for (int t = 0; t < T; ++t)
-      if (target_usable_[t]) {
-        sum += target_(i, t);
-        sum2 += target_(i, t) * target_(i, t);
-      }
-    const double mean = sum / usable;
-    const double stddev = std::sqrt(std::max(0.0, sum2 / usable - mean * mean));
-    const bool metres = c.unit == CoordinateUnit::kMetre;
-    target_unit_[i] = metres ? kPretrainUnitM : 1.0;
-    lower_[i] = c.lower;
-    upper_[i] = c.upper;
-    mean_[i] = mean;
-    spread_[i] = std::max(stddev, metres ? kMinSpreadM : kMinSpreadRad);
-    bounded_[i] = c.limited && std::isfinite(c.lower) && std::isfinite(c.upper) && c.upper > c.lower;
-    if (bounded_[i]) {
-      const double u = std::clamp((mean - c.lower) / (c.upper - c.lower), 0.01, 0.99);
-      output_bias[i] = std::log(u / (1 - u));
-    } else {
-      output_bias[i] = 0;
-    }
+    const CoordinateOutput out =
+        OutputOfCoordinate(model.coordinates()[i], target_, i, target_usable_, usable);
+    target_unit_[i] = out.target_unit;
+    lower_[i] = out.lower;
+    upper_[i] = out.upper;
+    mean_[i] = out.mean;
+    spread_[i] = out.spread;
+    bounded_[i] = out.bounded;
+    output_bias[i] = out.bias;
   }
 
   const int P = mlp_.num_parameters();
@@ -325,17 +379,7 @@ MlpTrajectoryProblem::MlpTrajectoryProblem(const Observations2D& observations, c
   if (keypoints_with_marker == 0)
     HB_THROW("MLP trajectory: no keypoint of the observations has a marker in model '",
              model.name(), "'");
-  // Frames with no usable detection are interpolated by the network.
-  frame_status_.assign(T, PointStatus::kInterpolated);
-  for (int t = 0; t < T; ++t)
-    for (int c = 0; c < observations.num_cameras() && frame_status_[t] != PointStatus::kValid; ++c)
-      for (int j = 0; j < observations.num_keypoints(); ++j) {
-        const Detection2D& d = observations.at(t, c, j);
-        if (keypoint_marker_[j] >= 0 && UsesDetection(d, objective_)) {
-          frame_status_[t] = PointStatus::kValid;
-          break;
-        }
-      }
+  frame_status_ = ObservedFrameStatus(observations, keypoint_marker_, objective_);
   normalisation_ = 1.0 / (static_cast<double>(T) * keypoints_with_marker * rig.size());
 }
 
