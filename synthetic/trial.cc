@@ -92,6 +92,71 @@ SyntheticTrial GenerateWithOtherModel(const KinematicModel& model, const MarkerM
   return out;
 }
 
+// Stages of GenerateSyntheticTrial.
+
+// Keypoint set: the map's built-in set, or the model's marker names.
+KeypointSet TrialKeypointSet(const KinematicModel& model, const MarkerMap& map) {
+  const std::vector<std::string> names = model.KeypointNames();
+  if (map.keypoint_set().empty()) return KeypointSet(model.name() + "_markers", names, {});
+  KeypointSet keypoints = KeypointSet::Builtin(map.keypoint_set());
+  if (keypoints.names() != names)
+    HB_THROW("model '", model.source(), "': its markers are not the keypoint set '",
+             map.keypoint_set(), "' in order");
+  return keypoints;
+}
+
+// The model with the subject's anatomy (sampled into out->anatomy), or
+// nothing when anatomy is off.
+std::optional<KinematicModel> WithAnatomy(const KinematicModel& model, const MarkerMap& map,
+                                          const SyntheticTrialOptions& options,
+                                          SyntheticTrial* out) {
+  std::optional<KinematicModel> varied;
+  if (options.anatomy.enabled) {
+    out->anatomy = SampleAnatomy(model.mj_model(), options.anatomy, options.seed,
+                                 options.subject_index,
+                                 HandJointNames(model, out->trial.keypoints.hand_indices()));
+    mjModel* m = ApplyAnatomy(model.mj_model(), out->anatomy);
+    try {
+      varied.emplace(KinematicModel::FromMjModel(m, map, model.source()));
+    } catch (...) {
+      mj_deleteModel(m);
+      throw;
+    }
+    mj_deleteModel(m);
+  }
+  return varied;
+}
+
+// Forward kinematics of the scaled generator (the model or its anatomy
+// variant) with the subject's offsets, and the ground truth of the model's
+// coordinates (without the scale group names and occlusion).
+GroundTruth GeneratorGroundTruth(const KinematicModel& model, const KinematicModel& generator,
+                                 const Motion& motion, const Subject& subject) {
+  const int T = motion.num_frames();
+  const int Q = motion.num_coordinates();
+  const int J = model.num_markers();
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> q(T, Q);
+  for (int t = 0; t < T; ++t)
+    for (int k = 0; k < Q; ++k) q(t, k) = motion.at(t, k);
+  const Eigen::VectorXd scales =
+      Eigen::Map<const Eigen::VectorXd>(subject.scales.data(), subject.scales.size());
+  MarkerPoints offsets(J, 3);
+  for (int j = 0; j < J; ++j)
+    for (int k = 0; k < 3; ++k) offsets(j, k) = subject.marker_offsets_m[3 * j + k];
+  const MarkerPoints markers = generator.MarkersBatch(q, scales, offsets);
+
+  GroundTruth gt;
+  gt.keypoints_in_world = Points3D(T, J);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < J; ++j) gt.keypoints_in_world.at(t, j) = markers.row(t * J + j).transpose();
+  gt.joint_names = model.CoordinateNames();
+  for (const Coordinate& c : model.coordinates()) gt.joint_kinds.push_back(c.kind);
+  gt.joint_angles = motion.values;
+  gt.scales = subject.scales;
+  gt.marker_offsets_m = subject.marker_offsets_m;
+  return gt;
+}
+
 }  // namespace
 
 SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerMap& map,
@@ -103,16 +168,8 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
   trial.subject = options.subject_id;
   trial.task = options.motion.task;
   trial.rig = rig;
-  // Keypoint set: the map's built-in set, or the model's marker names.
   const std::vector<std::string> names = model.KeypointNames();
-  if (!map.keypoint_set().empty()) {
-    trial.keypoints = KeypointSet::Builtin(map.keypoint_set());
-    if (trial.keypoints.names() != names)
-      HB_THROW("model '", model.source(), "': its markers are not the keypoint set '",
-               map.keypoint_set(), "' in order");
-  } else {
-    trial.keypoints = KeypointSet(model.name() + "_markers", names, {});
-  }
+  trial.keypoints = TrialKeypointSet(model, map);
 
   // Subject: one population per experiment seed, subject k fixed within it.
   SubjectOptions so = options.subject;
@@ -131,50 +188,16 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
   out.static_frame = motion.static_frame;
   out.warnings = motion.warnings;
   const int T = motion.num_frames();
-  const int Q = motion.num_coordinates();
-  const int J = model.num_markers();
 
   // The generator: the model, or a copy with this subject's anatomy. Subject
   // k has the same anatomy in all its trials.
   options.anatomy.Check();
   if (options.generator) return GenerateWithOtherModel(model, map, rig, options, motion, std::move(out));
-  std::optional<KinematicModel> varied;
-  if (options.anatomy.enabled) {
-    out.anatomy = SampleAnatomy(model.mj_model(), options.anatomy, options.seed,
-                                options.subject_index,
-                                HandJointNames(model, trial.keypoints.hand_indices()));
-    mjModel* m = ApplyAnatomy(model.mj_model(), out.anatomy);
-    try {
-      varied.emplace(KinematicModel::FromMjModel(m, map, model.source()));
-    } catch (...) {
-      mj_deleteModel(m);
-      throw;
-    }
-    mj_deleteModel(m);
-  }
+  const std::optional<KinematicModel> varied = WithAnatomy(model, map, options, &out);
   const KinematicModel& generator = varied ? *varied : model;
 
-  // Forward kinematics of the scaled generator with the subject's offsets.
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> q(T, Q);
-  for (int t = 0; t < T; ++t)
-    for (int k = 0; k < Q; ++k) q(t, k) = motion.at(t, k);
-  const Eigen::VectorXd scales =
-      Eigen::Map<const Eigen::VectorXd>(out.subject.scales.data(), out.subject.scales.size());
-  MarkerPoints offsets(J, 3);
-  for (int j = 0; j < J; ++j)
-    for (int k = 0; k < 3; ++k) offsets(j, k) = out.subject.marker_offsets_m[3 * j + k];
-  const MarkerPoints markers = generator.MarkersBatch(q, scales, offsets);
-
-  GroundTruth gt;
-  gt.keypoints_in_world = Points3D(T, J);
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < J; ++j) gt.keypoints_in_world.at(t, j) = markers.row(t * J + j).transpose();
-  gt.joint_names = coords;
-  for (const Coordinate& c : model.coordinates()) gt.joint_kinds.push_back(c.kind);
-  gt.joint_angles = motion.values;
+  GroundTruth gt = GeneratorGroundTruth(model, generator, motion, out.subject);
   gt.scale_group_names = groups;
-  gt.scales = out.subject.scales;
-  gt.marker_offsets_m = out.subject.marker_offsets_m;
 
   // Self-occlusion: rays from every camera centre to every marker.
   if (options.occlusion) {
@@ -189,10 +212,8 @@ SyntheticTrial GenerateSyntheticTrial(const KinematicModel& model, const MarkerM
   }
 
   // A camera that never sees the hand is worth a warning, not an error.
-  for (int c : CamerasNotSeeing(rig, gt.keypoints_in_world, trial.keypoints.hand_indices()))
-    out.warnings.push_back(StrCat("camera '", rig[c].name(), "' never sees the hand in trial '",
-                                  trial.id, "'"));
   trial.ground_truth = std::move(gt);
+  WarnCamerasNotSeeing(rig, &out);
   return out;
 }
 
