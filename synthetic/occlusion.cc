@@ -124,6 +124,69 @@ OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<int>&
     : OcclusionChecker(model, SitePoints(site_ids), scale_groups, scales, marker_offsets_m,
                        options) {}
 
+namespace {
+
+// Stages of the OcclusionChecker constructor.
+
+// Body scales: product over the groups listing the body (as core/kinematics.h).
+std::vector<double> BodyScales(const mjModel* m, const std::vector<ScaleGroupSpec>& scale_groups,
+                               const std::vector<double>& scales) {
+  std::vector<double> body_scale(m->nbody, 1.0);
+  for (size_t g = 0; g < scale_groups.size(); ++g) {
+    if (!(scales[g] > 0) || !std::isfinite(scales[g]))
+      HB_THROW("OcclusionChecker: scale of group '", scale_groups[g].name, "' = ", scales[g],
+               " must be positive and finite");
+    for (const std::string& body : scale_groups[g].bodies) {
+      const int b = mj_name2id(m, mjOBJ_BODY, body.c_str());
+      if (b < 0) {
+        std::vector<std::string> known;
+        for (int i = 1; i < m->nbody; ++i)
+          if (const char* n = mj_id2name(m, mjOBJ_BODY, i)) known.push_back(n);
+        HB_THROW("OcclusionChecker: scale group '", scale_groups[g].name, "': ",
+                 UnknownNameMessage("body", body, known));
+      }
+      body_scale[b] *= scales[g];
+    }
+  }
+  return body_scale;
+}
+
+// Scales the copied model by body: children's offsets scale with the parent;
+// sites, joint anchors and geoms with their own body. An occluding geom
+// (in `geom_groups`) that is a mesh or height field is an error.
+void ScaleModel(const std::vector<double>& body_scale, const std::vector<int>& geom_groups,
+                mjModel* m) {
+  for (int b = 1; b < m->nbody; ++b) {
+    const double s = body_scale[m->body_parentid[b]];
+    for (int k = 0; k < 3; ++k) m->body_pos[3 * b + k] *= s;
+  }
+  for (int i = 0; i < m->nsite; ++i) {
+    const double s = body_scale[m->site_bodyid[i]];
+    for (int k = 0; k < 3; ++k) m->site_pos[3 * i + k] *= s;
+  }
+  for (int j = 0; j < m->njnt; ++j) {
+    const double s = body_scale[m->jnt_bodyid[j]];
+    for (int k = 0; k < 3; ++k) m->jnt_pos[3 * j + k] *= s;
+  }
+  for (int g = 0; g < m->ngeom; ++g) {
+    const double s = body_scale[m->geom_bodyid[g]];
+    const bool occludes =
+        std::find(geom_groups.begin(), geom_groups.end(), m->geom_group[g]) != geom_groups.end();
+    if (occludes && (m->geom_type[g] == mjGEOM_MESH || m->geom_type[g] == mjGEOM_HFIELD)) {
+      const char* n = mj_id2name(m, mjOBJ_GEOM, g);
+      HB_THROW("OcclusionChecker: geom '", n ? n : std::to_string(g),
+               "' is a mesh or height field; occlusion rays support primitive geoms only");
+    }
+    for (int k = 0; k < 3; ++k) {
+      m->geom_pos[3 * g + k] *= s;
+      m->geom_size[3 * g + k] *= s;
+    }
+    m->geom_rbound[g] *= s;
+  }
+}
+
+}  // namespace
+
 OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<OcclusionPoint>& points,
                                    const std::vector<ScaleGroupSpec>& scale_groups,
                                    const std::vector<double>& scales,
@@ -158,53 +221,9 @@ OcclusionChecker::OcclusionChecker(const mjModel* model, const std::vector<Occlu
   model_.reset(mj_copyModel(nullptr, model));
   mjModel* m = model_.get();
 
-  // Body scales: product over the groups listing the body (as core/kinematics.h).
-  std::vector<double> body_scale(m->nbody, 1.0);
-  for (size_t g = 0; g < scale_groups.size(); ++g) {
-    if (!(scales[g] > 0) || !std::isfinite(scales[g]))
-      HB_THROW("OcclusionChecker: scale of group '", scale_groups[g].name, "' = ", scales[g],
-               " must be positive and finite");
-    for (const std::string& body : scale_groups[g].bodies) {
-      const int b = mj_name2id(m, mjOBJ_BODY, body.c_str());
-      if (b < 0) {
-        std::vector<std::string> known;
-        for (int i = 1; i < m->nbody; ++i)
-          if (const char* n = mj_id2name(m, mjOBJ_BODY, i)) known.push_back(n);
-        HB_THROW("OcclusionChecker: scale group '", scale_groups[g].name, "': ",
-                 UnknownNameMessage("body", body, known));
-      }
-      body_scale[b] *= scales[g];
-    }
-  }
-  // Children's offsets scale with the parent; sites, joint anchors and geoms
-  // with their own body.
-  for (int b = 1; b < m->nbody; ++b) {
-    const double s = body_scale[m->body_parentid[b]];
-    for (int k = 0; k < 3; ++k) m->body_pos[3 * b + k] *= s;
-  }
-  for (int i = 0; i < m->nsite; ++i) {
-    const double s = body_scale[m->site_bodyid[i]];
-    for (int k = 0; k < 3; ++k) m->site_pos[3 * i + k] *= s;
-  }
-  for (int j = 0; j < m->njnt; ++j) {
-    const double s = body_scale[m->jnt_bodyid[j]];
-    for (int k = 0; k < 3; ++k) m->jnt_pos[3 * j + k] *= s;
-  }
-  for (int g = 0; g < m->ngeom; ++g) {
-    const double s = body_scale[m->geom_bodyid[g]];
-    const bool occludes = std::find(options.geom_groups.begin(), options.geom_groups.end(),
-                                    m->geom_group[g]) != options.geom_groups.end();
-    if (occludes && (m->geom_type[g] == mjGEOM_MESH || m->geom_type[g] == mjGEOM_HFIELD)) {
-      const char* n = mj_id2name(m, mjOBJ_GEOM, g);
-      HB_THROW("OcclusionChecker: geom '", n ? n : std::to_string(g),
-               "' is a mesh or height field; occlusion rays support primitive geoms only");
-    }
-    for (int k = 0; k < 3; ++k) {
-      m->geom_pos[3 * g + k] *= s;
-      m->geom_size[3 * g + k] *= s;
-    }
-    m->geom_rbound[g] *= s;
-  }
+  // The subject: its scales, then the marker offsets (moving a site, or kept
+  // for a body-origin keypoint).
+  ScaleModel(BodyScales(m, scale_groups, scales), options.geom_groups, m);
   for (size_t j = 0; j < site_ids.size() && !marker_offsets_m.empty(); ++j)
     for (int k = 0; k < 3; ++k) {
       if (site_ids[j] >= 0)
