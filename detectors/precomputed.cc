@@ -1,45 +1,32 @@
 #include "detectors/precomputed.h"
 
 #include <algorithm>
-#include <cctype>
-#include <charconv>
-#include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
-#include <optional>
 #include <set>
-#include <string_view>
-#include <unordered_map>
 
 #include "core/error.h"
 #include "core/input_limits.h"
-#include "core/text_file.h"
 #include "detectors/detections_h5.h"
 #include "detectors/person_selection.h"
+#include "detectors/precomputed_internal.h"
 #include "detectors/tool_formats.h"
 
 namespace hb {
 
 namespace fs = std::filesystem;
-using json = nlohmann::json;
+
+// The readers of the JSON formats (detectors/precomputed_json.cc) and of CSV
+// (detectors/precomputed_csv.cc).
+using precomputed_internal::CameraFrames;
+using precomputed_internal::kNaN;
+using precomputed_internal::ParentListing;
+using precomputed_internal::Person;
+using precomputed_internal::ReadCsv;
+using precomputed_internal::ReadMmposeCamera;
+using precomputed_internal::ReadOpenPoseCamera;
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// Persons of one frame of one camera, in the file's keypoint order.
-using Person = std::vector<Detection2D>;
-
-// One camera's frames as read: frame ids ascending and unique, the persons of
-// each id, and the OpenPose points made missing for a zero coordinate.
-struct CameraFrames {
-  std::vector<long long> ids;
-  std::vector<std::vector<Person>> persons;  // parallel to ids
-  int zero_coordinate_points = 0;
-};
 
 // More frames than this between the first and the last frame id is taken for
 // a wrong id, not a recording (10^7 frames are 46 hours at 60 fps).
@@ -101,7 +88,11 @@ std::string ResolvePath(const std::string& pattern, const std::string& camera,
   return (fs::path(base) / p).lexically_normal().string();
 }
 
-// What a missing camera path's parent holds, to make name mismatches obvious.
+}  // namespace
+
+namespace precomputed_internal {
+
+// (declared in detectors/precomputed_internal.h)
 std::string ParentListing(const std::string& path) {
   const fs::path parent = fs::path(path).parent_path();
   std::error_code ec;
@@ -118,425 +109,7 @@ std::string ParentListing(const std::string& path) {
   return StrCat(" (", parent.string(), " holds: ", Join(names, ", "), ")");
 }
 
-json ParseJsonFile(const std::string& path) {
-  const std::string text = ReadTextFile(path);
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    HB_THROW(path, ": malformed JSON at byte ", e.byte, ": ", e.what());
-  } catch (const json::exception& e) {
-    // out_of_range for a number like 1e400 that no double holds.
-    HB_THROW(path, ": malformed JSON: ", e.what());
-  }
-}
-
-// The last run of digits in a file stem (OpenPose: name_000000000012_keypoints,
-// Pose2Sim: cam01.0012); -1 when there is none. Throws for a number beyond
-// kMaxFrameId.
-long long FrameNumber(const std::string& filename) {
-  std::string stem = filename;
-  if (stem.size() > 5 && stem.substr(stem.size() - 5) == ".json") stem.resize(stem.size() - 5);
-  long long value = -1;
-  for (size_t i = 0; i < stem.size();) {
-    if (std::isdigit(static_cast<unsigned char>(stem[i]))) {
-      size_t j = i;
-      while (j < stem.size() && std::isdigit(static_cast<unsigned char>(stem[j]))) ++j;
-      value = ParseIntegerOrThrow(stem.substr(i, j - i), 0, kMaxFrameId,
-                                  StrCat(filename, ": frame number in the file name"),
-                                  "a frame id");
-      i = j;
-    } else {
-      ++i;
-    }
-  }
-  return value;
-}
-
-// The JSON files of a directory with their frame ids: the last number in each
-// file name, ordered by it. When no name has a number the ids are the
-// positions in name order; numbered and unnumbered files together are an error.
-std::vector<std::pair<long long, std::string>> FrameFiles(const std::string& dir,
-                                                          const std::string& camera) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    HB_THROW("precomputed: camera '", camera, "': no directory ", dir, ParentListing(dir));
-  std::vector<std::pair<long long, std::string>> files;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    if (!e.is_regular_file() || e.path().extension() != ".json") continue;
-    const std::string name = e.path().filename().string();
-    files.emplace_back(FrameNumber(name), e.path().string());
-  }
-  if (files.empty()) HB_THROW("precomputed: camera '", camera, "': no .json files in ", dir);
-  std::sort(files.begin(), files.end());
-  if (files.front().first < 0) {
-    if (files.back().first >= 0)
-      HB_THROW("precomputed: camera '", camera, "': ", files.front().second,
-               " has no frame number in its name but ", files.back().second,
-               " has: name every file of a camera with its frame number, or none");
-    for (size_t i = 0; i < files.size(); ++i) files[i].first = static_cast<long long>(i);
-  }
-  for (size_t i = 1; i < files.size(); ++i)
-    if (files[i].first == files[i - 1].first)
-      HB_THROW("precomputed: camera '", camera, "': ", files[i - 1].second, " and ",
-               files[i].second, " have the same frame number ", files[i].first);
-  return files;
-}
-
-// A JSON number (null = NaN); `where()` names it, built only for an error.
-template <typename Where>
-double Number(const json& v, const Where& where) {
-  if (v.is_number()) return v.get<double>();
-  if (v.is_null()) return kNaN;
-  HB_THROW(where(), " is ", v.type_name(), ", not a number");
-}
-
-// OpenPose: people[].<field> = [x, y, c] * n; c = 0 and a point with x = 0 or
-// y = 0 are missing (OpenPose writes (0, 0, 0) for a missing point; some
-// writers keep a confidence there). Those with confidence > 0 are counted.
-std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string& field,
-                                      size_t num_keypoints, const std::string& layout_name,
-                                      int* zero_coordinate_points) {
-  const json doc = ParseJsonFile(file);
-  if (!doc.is_object() || !doc.contains("people") || !doc["people"].is_array())
-    HB_THROW(file, ": not an OpenPose file (needs an object with a \"people\" array)");
-  std::vector<Person> persons;
-  const json& people = doc["people"];
-  for (size_t p = 0; p < people.size(); ++p) {
-    const std::string where = StrCat(file, ": people[", p, "].", field);
-    if (!people[p].is_object() || !people[p].contains(field))
-      HB_THROW(file, ": people[", p, "] has no \"", field, "\"");
-    const json& arr = people[p][field];
-    if (!arr.is_array()) HB_THROW(where, " is ", arr.type_name(), ", not an array");
-    if (arr.empty()) continue;  // OpenPose writes [] for parts it did not run
-    if (arr.size() != 3 * num_keypoints)
-      HB_THROW(where, " has ", arr.size(), " numbers (", arr.size() / 3.0, " keypoints), expected ",
-               3 * num_keypoints, " (", num_keypoints, " keypoints of ", layout_name, ")");
-    Person person(num_keypoints);
-    for (size_t j = 0; j < num_keypoints; ++j) {
-      const auto at = [&](size_t k) { return StrCat(where, "[", k, "]"); };
-      const double u = Number(arr[3 * j], [&] { return at(3 * j); });
-      const double v = Number(arr[3 * j + 1], [&] { return at(3 * j + 1); });
-      const double c = Number(arr[3 * j + 2], [&] { return at(3 * j + 2); });
-      if (c < 0 || c > 1)
-        HB_THROW(where, "[", 3 * j + 2, "] = ", c, ": a confidence must be in [0, 1]");
-      const bool zero = u == 0 || v == 0;
-      if (zero && c > 0) ++*zero_coordinate_points;
-      person[j] = zero ? Detection2D{kNaN, kNaN, 0.0} : DetectionOrMissing(u, v, c);
-    }
-    persons.push_back(std::move(person));
-  }
-  return persons;
-}
-
-// One MMPose instance: keypoints [[x, y(, s)], ...] and keypoint_scores [s, ...].
-Person ReadMmposeInstance(const json& inst, const std::string& where, size_t num_keypoints,
-                          const std::string& layout_name, bool clip) {
-  if (!inst.is_object() || !inst.contains("keypoints")) HB_THROW(where, " has no \"keypoints\"");
-  const json& kp = inst["keypoints"];
-  if (!kp.is_array()) HB_THROW(where, ".keypoints is ", kp.type_name(), ", not an array");
-  // Some writers wrap one instance's keypoints in one more list.
-  const json& pts =
-      (kp.size() == 1 && kp[0].is_array() && !kp[0].empty() && kp[0][0].is_array()) ? kp[0] : kp;
-  if (pts.size() != num_keypoints)
-    HB_THROW(where, ".keypoints has ", pts.size(), " keypoints, expected ", num_keypoints, " (",
-             layout_name, ")");
-  const json* scores = nullptr;
-  if (inst.contains("keypoint_scores")) {
-    scores = &inst["keypoint_scores"];
-    if (scores->is_array() && scores->size() == 1 && (*scores)[0].is_array())
-      scores = &(*scores)[0];
-    if (!scores->is_array() || scores->size() != num_keypoints)
-      HB_THROW(where, ".keypoint_scores has ", scores->is_array() ? scores->size() : 0,
-               " values, expected ", num_keypoints);
-  }
-  Person person(num_keypoints);
-  for (size_t j = 0; j < num_keypoints; ++j) {
-    const auto w = [&] { return StrCat(where, ".keypoints[", j, "]"); };
-    if (!pts[j].is_array() || pts[j].size() < 2 || pts[j].size() > 3)
-      HB_THROW(w(), " must be [x, y] or [x, y, score]");
-    double s;
-    if (scores)
-      s = Number((*scores)[j], [&] { return StrCat(where, ".keypoint_scores[", j, "]"); });
-    else if (pts[j].size() == 3)
-      s = Number(pts[j][2], w);
-    else
-      HB_THROW(where, " has neither keypoint_scores nor [x, y, score] keypoints");
-    if (s > 1 && clip) s = 1;
-    if (s < 0 || s > 1)
-      HB_THROW(where, ": score ", s, " of keypoint ", j,
-               " is outside [0, 1] (clip_scores: true clips scores above 1)");
-    person[j] = DetectionOrMissing(Number(pts[j][0], w), Number(pts[j][1], w), s);
-  }
-  return person;
-}
-
-std::vector<Person> ReadMmposeInstances(const json& list, const std::string& where,
-                                        size_t num_keypoints, const std::string& layout_name,
-                                        bool clip) {
-  const json* instances = &list;
-  if (list.is_object() && list.contains("instances")) instances = &list["instances"];
-  if (!instances->is_array()) HB_THROW(where, " is not a list of instances");
-  std::vector<Person> out;
-  for (size_t i = 0; i < instances->size(); ++i)
-    out.push_back(ReadMmposeInstance((*instances)[i], StrCat(where, "[", i, "]"), num_keypoints,
-                                     layout_name, clip));
-  return out;
-}
-
-CameraFrames ReadOpenPoseCamera(const std::string& dir, const std::string& camera,
-                                const std::string& field, size_t num_keypoints,
-                                const std::string& layout_name) {
-  CameraFrames cam;
-  for (const auto& [id, file] : FrameFiles(dir, camera)) {
-    cam.ids.push_back(id);
-    cam.persons.push_back(
-        ReadOpenPoseFrame(file, field, num_keypoints, layout_name, &cam.zero_coordinate_points));
-  }
-  return cam;
-}
-
-// The frame id of entry f of an MMPose video file: its frame_id, or f when no
-// entry has one. Ids must increase in file order.
-long long MmposeFrameId(const json& frame, size_t f, bool with_ids, const CameraFrames& cam,
-                        const std::string& where) {
-  if (frame.contains("frame_id") != with_ids)
-    HB_THROW(
-        where,
-        with_ids ? " has no frame_id but entry 0 has one" : " has a frame_id but entry 0 has none",
-        ": give every entry a frame_id, or none");
-  if (!with_ids) return static_cast<long long>(f);
-  const json& id_node = frame["frame_id"];
-  if (!id_node.is_number_integer()) HB_THROW(where, ": frame_id is not an integer");
-  // Read as signed or unsigned as stored: get<long long>() wraps 2^64-1 to -1.
-  const long long id =
-      id_node.is_number_unsigned()
-          ? (id_node.get<uint64_t>() > static_cast<uint64_t>(kMaxFrameId)
-                 ? kMaxFrameId + 1
-                 : static_cast<long long>(id_node.get<uint64_t>()))
-          : id_node.get<long long>();
-  if (id < 0 || id > kMaxFrameId)
-    HB_THROW(where, ": frame_id = ", id_node.dump(),
-             ": expected a frame id, a whole number in [0, ", kMaxFrameId, "]");
-  if (!cam.ids.empty() && id <= cam.ids.back())
-    HB_THROW(where, ": frame_id ", id,
-             id == cam.ids.back()
-                 ? " repeats the previous entry's"
-                 : StrCat(" is smaller than the previous entry's ", cam.ids.back()),
-             " (frame ids must increase in file order)");
-  return id;
-}
-
-CameraFrames ReadMmposeCamera(const std::string& path, const std::string& camera,
-                              size_t num_keypoints, const std::string& layout_name, bool clip) {
-  std::error_code ec;
-  CameraFrames cam;
-  if (fs::is_directory(path, ec)) {
-    for (const auto& [id, file] : FrameFiles(path, camera)) {
-      cam.ids.push_back(id);
-      cam.persons.push_back(
-          ReadMmposeInstances(ParseJsonFile(file), file, num_keypoints, layout_name, clip));
-    }
-    return cam;
-  }
-  if (!fs::exists(path, ec))
-    HB_THROW("precomputed: camera '", camera, "': no file or directory ", path,
-             ParentListing(path));
-  const json doc = ParseJsonFile(path);
-  const json* list = &doc;
-  if (doc.is_object() && doc.contains("instance_info")) list = &doc["instance_info"];
-  if (!list->is_array())
-    HB_THROW(
-        path,
-        ": an MMPose video file is a list of {frame_id, instances} (or {instance_info: [...]})");
-  if (list->empty()) HB_THROW(path, ": no frames (an empty list)");
-  const bool with_ids = (*list)[0].is_object() && (*list)[0].contains("frame_id");
-  for (size_t f = 0; f < list->size(); ++f) {
-    const json& frame = (*list)[f];
-    const std::string where = StrCat(path, ": frame entry ", f);
-    if (!frame.is_object() || !frame.contains("instances"))
-      HB_THROW(where, " has no \"instances\"");
-    cam.ids.push_back(MmposeFrameId(frame, f, with_ids, cam, where));
-    cam.persons.push_back(ReadMmposeInstances(frame["instances"], where + " instances",
-                                              num_keypoints, layout_name, clip));
-  }
-  return cam;
-}
-
-std::string_view Trim(std::string_view s) {
-  size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  return s.substr(a, b - a);
-}
-
-// The comma-separated cells of a line, trimmed, into `out` (views into line;
-// a trailing comma gives a last empty cell).
-void SplitComma(std::string_view line, std::vector<std::string_view>* out) {
-  out->clear();
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      if (start < line.size() || (!line.empty() && line.back() == ',')) out->push_back(Trim(line.substr(start)));
-      return;
-    }
-    out->push_back(Trim(line.substr(start, comma - start)));
-    start = comma + 1;
-  }
-}
-
-// `where()` names the file and line, built only for an error.
-template <typename Where>
-double CsvNumber(std::string_view cell, const Where& where, const char* column) {
-  if (cell.empty() || cell == "nan" || cell == "NaN" || cell == "NAN") return kNaN;
-  double v = 0;
-  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
-  if (ec == std::errc() && end == cell.data() + cell.size()) return v;
-  // What from_chars does not take but strtod does ("+1.5", hex floats, a
-  // value out of range): the slow path decides.
-  const std::string copy(cell);
-  char* stop = nullptr;
-  v = std::strtod(copy.c_str(), &stop);
-  if (stop != copy.c_str() + copy.size())
-    HB_THROW(where(), ": column ", column, " = '", copy, "' is not a number");
-  return v;
-}
-
-template <typename Where>
-int64_t CsvFrame(std::string_view cell, const Where& where) {
-  int64_t v = 0;
-  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
-  if (ec == std::errc() && end == cell.data() + cell.size() && v >= 0 && v <= kMaxFrameId) return v;
-  return ParseIntegerOrThrow(cell, 0, kMaxFrameId, where() + ": frame", "a frame index");
-}
-
-// One camera's rows as read: a person per frame id, and which of its
-// keypoints have a row (a second row for one is an error).
-struct CsvCamera {
-  std::map<long long, size_t> index;  // frame id -> position in persons
-  std::vector<Person> persons;
-  std::vector<std::vector<uint8_t>> seen;
-  long long last_frame = -1;  // rows mostly come in frame order: the last one's position
-  size_t last_index = 0;
-  size_t At(long long frame, size_t num_keypoints) {
-    if (frame == last_frame) return last_index;
-    auto [it, added] = index.emplace(frame, persons.size());
-    if (added) {
-      persons.emplace_back(num_keypoints, Detection2D{kNaN, kNaN, 0.0});
-      seen.emplace_back(num_keypoints, 0);
-    }
-    last_frame = frame;
-    last_index = it->second;
-    return last_index;
-  }
-};
-
-// The header's columns (the last of a repeated name counts), their positions.
-struct CsvColumns {
-  size_t frame = 0, camera = 0, keypoint = 0, u = 0, v = 0, confidence = 0;
-  size_t count = 0;  // distinct names in the header
-};
-
-CsvColumns ReadCsvHeader(const std::vector<std::string_view>& cells, std::string_view line,
-                         const std::string& where) {
-  std::map<std::string_view, size_t> col;
-  for (size_t i = 0; i < cells.size(); ++i) col[cells[i]] = i;
-  const std::vector<std::string> needed = {"frame", "camera", "keypoint", "u", "v", "confidence"};
-  for (const std::string& n : needed)
-    if (!col.count(n))
-      HB_THROW(where, ": the header '", std::string(line), "' lacks the column '", n,
-               "' (needed: ", Join(needed, ","), ")");
-  CsvColumns c;
-  c.frame = col["frame"];
-  c.camera = col["camera"];
-  c.keypoint = col["keypoint"];
-  c.u = col["u"];
-  c.v = col["v"];
-  c.confidence = col["confidence"];
-  c.count = col.size();
-  return c;
-}
-
-// The rows of one CSV file into `cams`.
-void ReadCsvFile(const std::string& file, const Rig& rig,
-                 const std::vector<std::string>& file_keypoints,
-                 const std::unordered_map<std::string_view, size_t>& keypoint_index,
-                 std::vector<CsvCamera>* cams) {
-  std::error_code ec;
-  if (fs::is_directory(file, ec))
-    HB_THROW("precomputed: CSV file ", file, ": is a directory, expected a file");
-  std::ifstream in(file);
-  if (!in) HB_THROW("precomputed: cannot open CSV file ", file, ParentListing(file));
-  const std::vector<std::string> names = rig.Names();
-  std::string line;
-  int line_no = 0;
-  std::optional<CsvColumns> col;
-  std::vector<std::string_view> cells;
-  const auto where = [&] { return StrCat(file, ":", line_no); };
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    // A UTF-8 byte-order mark (spreadsheet programs write one).
-    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
-    const std::string_view t = Trim(line);
-    if (t.empty() || t[0] == '#') continue;
-    SplitComma(t, &cells);
-    if (!col) {
-      col = ReadCsvHeader(cells, t, where());
-      continue;
-    }
-    if (cells.size() != col->count)
-      HB_THROW(where(), ": ", cells.size(), " columns, the header has ", col->count);
-    const long long frame = CsvFrame(cells[col->frame], where);
-    const std::string_view camera = cells[col->camera];
-    size_t c = 0;
-    while (c < names.size() && names[c] != camera) ++c;
-    if (c == names.size())
-      HB_THROW(where(), ": ", UnknownNameMessage("camera", camera, names), " (the rig's cameras)");
-    const std::string_view kp = cells[col->keypoint];
-    const auto kit = keypoint_index.find(kp);
-    if (kit == keypoint_index.end())
-      HB_THROW(where(), ": ", UnknownNameMessage("keypoint", kp, file_keypoints));
-    const size_t j = kit->second;
-    CsvCamera& cam = (*cams)[c];
-    const size_t i = cam.At(frame, file_keypoints.size());
-    if (cam.seen[i][j])
-      HB_THROW(where(), ": a second row for frame ", frame, ", camera ", camera, ", keypoint ", kp);
-    cam.seen[i][j] = 1;
-    const double u = CsvNumber(cells[col->u], where, "u");
-    const double v = CsvNumber(cells[col->v], where, "v");
-    double conf = CsvNumber(cells[col->confidence], where, "confidence");
-    if (std::isnan(conf)) conf = 0;
-    if (conf < 0 || conf > 1)
-      HB_THROW(where(), ": confidence = ", cells[col->confidence], " is outside [0, 1]");
-    cam.persons[i][j] = DetectionOrMissing(u, v, conf);
-  }
-  if (!col)
-    HB_THROW(file, ": empty CSV file (needs the header frame,camera,keypoint,u,v,confidence)");
-}
-
-// All cameras from one or more CSV files, one person per frame; the frame
-// column is the frame id.
-std::vector<CameraFrames> ReadCsv(const std::vector<std::string>& files, const Rig& rig,
-                                  const std::vector<std::string>& file_keypoints) {
-  const size_t C = rig.size();
-  std::unordered_map<std::string_view, size_t> keypoint_index;
-  for (size_t j = 0; j < file_keypoints.size(); ++j) keypoint_index.emplace(file_keypoints[j], j);
-  std::vector<CsvCamera> cams(C);
-  for (const std::string& file : files) ReadCsvFile(file, rig, file_keypoints, keypoint_index, &cams);
-  std::vector<CameraFrames> out(C);
-  for (size_t c = 0; c < C; ++c) {
-    if (cams[c].persons.empty())
-      HB_THROW("precomputed: ", Join(files, ", "), " has no rows for camera '", rig[c].name(), "'");
-    for (const auto& [t, i] : cams[c].index) {
-      out[c].ids.push_back(t);
-      out[c].persons.push_back({std::move(cams[c].persons[i])});
-    }
-  }
-  return out;
-}
-
-}  // namespace
+}  // namespace precomputed_internal
 
 const OptionFields<PrecomputedOptions>& PrecomputedOptions::Fields() {
   static const auto* f =
