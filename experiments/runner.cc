@@ -5,13 +5,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <future>
-#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -24,6 +20,7 @@
 #include "experiments/detector_stats_commands.h"
 #include "experiments/effective_config.h"
 #include "experiments/recordings_source.h"
+#include "experiments/run_progress.h"
 #include "results/task_metrics.h"
 
 namespace hb {
@@ -173,12 +170,6 @@ class ScopedIntermediates : public IntermediateCache {
   const KinematicModel* model_;
 };
 
-// Formats seconds as m:ss.
-std::string Clock2(double s) {
-  const int total = static_cast<int>(s + 0.5);
-  return StrCat(total / 60, ":", total % 60 < 10 ? "0" : "", total % 60);
-}
-
 }  // namespace
 
 // (declared in experiments/runner.h)
@@ -206,131 +197,6 @@ void AtomicWrite(const std::string& final_path, const std::function<void(ResultF
     fs::remove(tmp, ec);
     HB_THROW(final_path, ": cannot move the finished file into place: ", reason);
   }
-}
-
-
-namespace {
-
-// A number from a method's effective options, or `fallback` when absent or
-// not a number.
-double OptionNumber(const ConfigNode& options, const std::string& key, double fallback) {
-  const ConfigNode* n = options.Find(key);
-  if (!n || !n->IsScalar()) return fallback;
-  char* end = nullptr;
-  const double v = std::strtod(n->scalar().c_str(), &end);
-  return end && *end == '\0' && std::isfinite(v) ? v : fallback;
-}
-
-std::string OptionText(const ConfigNode& options, const std::string& key) {
-  const ConfigNode* n = options.Find(key);
-  return n && n->IsScalar() ? n->scalar() : std::string();
-}
-
-// The cost model's constants: seconds of one core of the 2-core build
-// machine, from the per-method figures of docs/performance.md (8 cameras,
-// 28 keypoints: dlt 2.5 us and robust triangulation 9.7 us per
-// keypoint-frame; two_stage's fit beyond its triangulation ~1.5 ms per frame;
-// the bspline fit ~10 ms per frame; the default mlp 47 ms per AdamW iteration
-// of 900 frames, the paper-sized one 7.8 s).
-constexpr double kDltPerViewS = 0.31e-6;               // per frame x keypoint x camera
-constexpr double kRobustPerViewS = 0.16e-6;            // ... plus
-constexpr double kRobustPerPairS = 0.3e-6;             // per frame x keypoint x camera pair
-constexpr double kTwoStageFitPerMarkerS = 54e-6;       // per frame x keypoint
-constexpr double kBSplinePerObservationS = 45e-6;      // per frame x keypoint x camera
-constexpr double kMlpPerObservationS = 0.13e-6;        // per AdamW iteration x frame x keypoint x camera
-constexpr double kMlpPerWeightS = 0.55e-9;             // per AdamW iteration x frame x network weight
-constexpr double kMlpPretrainShare = 0.3;              // a pretraining iteration's share of a network pass
-constexpr double kUnknownMethodPerFrameS = 1e-3;       // a plugin the model does not know
-
-}  // namespace
-
-double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
-  const DataOptions& data = point.data;
-  const double frames =
-      data.source == "synthetic" ? std::max(1.0, data.duration_s * data.fps_hz) : 300.0;
-  const double cameras = data.source == "synthetic" && data.rig == "ring"
-                             ? std::max(2, data.num_cameras)
-                             : 8.0;
-  const double keypoints = 28;
-  const double views = keypoints * cameras;
-  const double pairs = keypoints * cameras * (cameras - 1) / 2;
-  const double robust = frames * (kRobustPerViewS * views + kRobustPerPairS * pairs);
-  const double two_stage = robust + frames * kTwoStageFitPerMarkerS * keypoints;
-  const std::string& plugin = task.method->plugin;
-  const ConfigNode& options = task.method->effective;
-  double cost = frames * kUnknownMethodPerFrameS;
-  if (plugin == "dlt") {
-    cost = frames * kDltPerViewS * views;
-  } else if (plugin == "robust_triangulation") {
-    cost = robust;
-  } else if (plugin == "two_stage") {
-    cost = two_stage;
-  } else if (plugin == "end_to_end") {
-    if (OptionText(options, "trajectory") == "mlp") {
-      // Weights of the network: 2 L inputs, the hidden widths, one output per
-      // coordinate (~34).
-      double weights = 0, previous = 2 * OptionNumber(options, "mlp_encoding_frequencies", 17);
-      if (const ConfigNode* widths = options.Find("mlp_hidden_widths");
-          widths && widths->IsSequence())
-        for (const ConfigNode& w : widths->items()) {
-          const double width = w.IsScalar() ? std::strtod(w.scalar().c_str(), nullptr) : 0;
-          weights += previous * width;
-          previous = width;
-        }
-      weights += previous * 34;
-      const double pass = kMlpPerWeightS * weights;
-      cost = two_stage +
-             frames * OptionNumber(options, "mlp_iterations", 2000) *
-                 (pass + kMlpPerObservationS * views) +
-             frames * OptionNumber(options, "mlp_pretrain_iterations", 500) * kMlpPretrainShare *
-                 pass;
-    } else {
-      cost = two_stage + frames * kBSplinePerObservationS * views;
-    }
-  }
-  // The held-out-camera metrics reconstruct once more without each camera.
-  if (point.metrics.held_out_camera) cost *= 1 + cameras;
-  return cost;
-}
-
-RemainingTimeEstimate::RemainingTimeEstimate(std::vector<double> costs, int jobs)
-    : costs_(std::move(costs)),
-      started_at_(costs_.size(), std::numeric_limits<double>::quiet_NaN()),
-      finished_(costs_.size(), false),
-      jobs_(std::max(1, jobs)) {
-  // A task of no expected cost still takes some time.
-  double largest = 0;
-  for (double c : costs_) largest = std::max(largest, c);
-  for (double& c : costs_) c = std::max(c, 1e-6 * std::max(largest, 1.0));
-}
-
-void RemainingTimeEstimate::Start(size_t task, double at_s) {
-  HB_CHECK(task < costs_.size(), "task ", task, " of ", costs_.size());
-  started_at_[task] = at_s;
-}
-
-void RemainingTimeEstimate::Finish(size_t task, double at_s) {
-  HB_CHECK(task < costs_.size() && !finished_[task], "task ", task, " of ", costs_.size(),
-           " finished twice or unknown");
-  finished_[task] = true;
-  const double started = std::isnan(started_at_[task]) ? at_s : started_at_[task];
-  done_cost_ += costs_[task];
-  done_seconds_ += std::max(0.0, at_s - started);
-  ++done_;
-}
-
-double RemainingTimeEstimate::Remaining(double now_s) const {
-  if (done_ == 0) return -1;
-  const double seconds_per_cost = done_seconds_ / done_cost_;
-  double work = 0, longest = 0;
-  for (size_t i = 0; i < costs_.size(); ++i) {
-    if (finished_[i]) continue;
-    double left = seconds_per_cost * costs_[i];
-    if (!std::isnan(started_at_[i])) left = std::max(0.0, left - (now_s - started_at_[i]));
-    work += left;
-    longest = std::max(longest, left);
-  }
-  return std::max(work / jobs_, longest);
 }
 
 Observations2D DetectOnTrial(const ExperimentSpec& point, const TaskSpec& task, const Trial& trial,
@@ -562,165 +428,6 @@ void WriteTaskResult(const RunContext& run, const TaskSpec& t, const TaskRecord&
   });
 }
 
-// Progress of a run: on a terminal a bar with the remaining time
-// (RemainingTimeEstimate over the tasks' expected costs) and, under it, one
-// line per task running for more than kShowAfterS with what its method last
-// reported (ProgressSink); without a terminal one line per task done, and a
-// line per long task every kPlainEveryS. Failures always. Nothing here
-// reaches a result.
-class Progress {
- public:
-  static constexpr double kShowAfterS = 2;     // a task's own line from then on
-  static constexpr double kRedrawEveryS = 0.2;  // terminal redraws at most this often
-  static constexpr double kPlainEveryS = 30;    // plain lines of a long task
-
-  Progress(std::vector<double> costs, int jobs, bool enabled, std::ostream& log)
-      : total_(costs.size()), enabled_(enabled), tty_(enabled && isatty(fileno(stderr))),
-        log_(log), start_(Clock::now()), running_(costs.size()),
-        estimate_(std::move(costs), jobs) {
-    for (size_t i = 0; i < running_.size(); ++i) running_[i].sink = TaskSink(this, i);
-  }
-  ~Progress() {
-    if (!tty_) return;
-    std::lock_guard<std::mutex> lock(mutex_);
-    Draw();
-    std::fprintf(stderr, "\n");
-  }
-
-  // Task i (of the costs given) starts; returns the sink its method reports to.
-  ProgressSink* Start(size_t i, const TaskSpec& t) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    Running& r = running_[i];
-    r.active = true;
-    r.started = Clock::now();
-    r.last_plain = r.started;
-    r.label = StrCat(t.trial_id, " ", t.detector->name, " ", t.method->name);
-    estimate_.Start(i, Seconds(r.started));
-    return &r.sink;
-  }
-
-  void Done(size_t i, const TaskSpec& t, const TaskRecord& r) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const int n = ++done_;
-    if (r.status != "ok") ++failed_;
-    running_[i].active = false;
-    estimate_.Finish(i, Elapsed());
-    if (r.status != "ok")
-      log_ << (tty_ ? "\r\033[J" : "") << "task " << t.id << " (" << t.trial_id << " "
-           << r.detector << " " << r.method << ") failed: " << r.error << "\n";
-    if (tty_) {
-      Draw();
-    } else if (enabled_) {
-      log_ << "[" << n << "/" << total_ << "] " << t.trial_id << " " << r.detector << " "
-           << r.method << ": " << r.status << " ("
-           << FormatDouble(std::round(r.wall_seconds * 100) / 100) << " s)\n";
-    }
-  }
-  int done() const { return done_; }
-  int failed() const { return failed_; }
-  double Elapsed() const { return Seconds(Clock::now()); }
-
- private:
-  class TaskSink : public ProgressSink {
-   public:
-    TaskSink() = default;
-    TaskSink(Progress* progress, size_t task) : progress_(progress), task_(task) {}
-    void Report(std::string_view stage, int iteration, int max_iterations, double cost) override {
-      if (progress_) progress_->Report(task_, stage, iteration, max_iterations, cost);
-    }
-
-   private:
-    Progress* progress_ = nullptr;
-    size_t task_ = 0;
-  };
-
-  struct Running {
-    TaskSink sink;
-    bool active = false;
-    Clock::time_point started, last_plain;
-    std::string label;  // trial detector method
-    std::string stage;  // "" until the method reports
-    int iteration = 0, max_iterations = 0;
-    double cost = 0;
-  };
-
-  double Seconds(Clock::time_point t) const {
-    return std::chrono::duration<double>(t - start_).count();
-  }
-
-  void Report(size_t i, std::string_view stage, int iteration, int max_iterations, double cost) {
-    if (!enabled_) return;
-    std::lock_guard<std::mutex> lock(mutex_);
-    Running& r = running_[i];
-    if (!r.active) return;
-    if (r.stage != stage) r.stage.assign(stage.data(), stage.size());
-    r.iteration = iteration;
-    r.max_iterations = max_iterations;
-    r.cost = cost;
-    const Clock::time_point now = Clock::now();
-    if (tty_) {
-      if (Seconds(now) - last_draw_s_ >= kRedrawEveryS) Draw();
-    } else if (std::chrono::duration<double>(now - r.last_plain).count() >= kPlainEveryS) {
-      r.last_plain = now;
-      log_ << "  " << r.label << ": " << TaskLine(r) << "\n";
-    }
-  }
-
-  // "two_stage: IK 120/300, cost 0.0123"
-  static std::string TaskLine(const Running& r) {
-    std::string line = r.stage + " " + std::to_string(r.iteration);
-    if (r.max_iterations > 0) line += "/" + std::to_string(r.max_iterations);
-    if (std::isfinite(r.cost)) {
-      char cost[32];
-      std::snprintf(cost, sizeof cost, "%.4g", r.cost);
-      line += StrCat(", cost ", cost);
-    }
-    return line;
-  }
-
-  // Redraws the bar and the running tasks' lines under it, leaving the
-  // cursor on the bar's line (mutex held, terminal only).
-  void Draw() {
-    const double elapsed = Elapsed();
-    last_draw_s_ = elapsed;
-    const double remaining = estimate_.Remaining(elapsed);
-    const int width = 30;
-    const int filled = total_ ? static_cast<int>(width * done_ / total_) : width;
-    std::string out = StrCat("\r\033[K[", std::string(filled, '#'), std::string(width - filled, ' '),
-                             "] ", done_, "/", total_, " tasks, ", failed_, " failed, elapsed ",
-                             Clock2(elapsed), ", remaining ~",
-                             remaining < 0 ? std::string("?") : Clock2(remaining), " ");
-    int lines = 0;
-    const Clock::time_point now = Clock::now();
-    for (const Running& r : running_) {
-      if (!r.active || r.stage.empty() ||
-          std::chrono::duration<double>(now - r.started).count() < kShowAfterS)
-        continue;
-      std::string line = StrCat("  ", r.label, ": ", TaskLine(r));
-      if (line.size() > 120) line.resize(120);
-      out += "\n\033[K" + line;
-      ++lines;
-    }
-    for (int k = lines; k < drawn_lines_; ++k) out += "\n\033[K";
-    const int down = std::max(lines, drawn_lines_);
-    if (down > 0) out += StrCat("\033[", down, "A");
-    drawn_lines_ = lines;
-    std::fputs(out.c_str(), stderr);
-    std::fflush(stderr);
-  }
-
-  const size_t total_;
-  const bool enabled_, tty_;
-  std::ostream& log_;
-  const Clock::time_point start_;
-  std::mutex mutex_;
-  std::vector<Running> running_;  // by task index; active while it runs
-  RemainingTimeEstimate estimate_;
-  int done_ = 0, failed_ = 0;
-  int drawn_lines_ = 0;  // task lines under the bar on the terminal
-  double last_draw_s_ = -1;
-};
-
 // Runs `run_one` on each of `n` items with `jobs` worker threads pulling them
 // in order. The first exception ends the run (after the running items) and is
 // rethrown.
@@ -790,7 +497,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
   RunContext run{expanded, plugins, trials, models, options, !spec.sweep.empty(), {}, {}, {}, {}, {}};
   double elapsed = 0;
   {
-    Progress progress(costs, options.jobs, options.progress, log);
+    RunProgress progress(costs, options.jobs, options.progress, log);
     // Each task's numbers depend only on its own inputs and seeds, so the
     // outputs are the same for any number of jobs. Only writing a result
     // can end the run (disk full, directory gone): a task's own failure is
@@ -808,7 +515,7 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
     elapsed = progress.Elapsed();
   }
   log << spec.name << ": ran " << summary.ran << ", skipped " << summary.skipped << ", failed "
-      << summary.failed << " in " << Clock2(elapsed) << "\n";
+      << summary.failed << " in " << MinutesSeconds(elapsed) << "\n";
   if (options.merge && options.shard_n == 1)
     summary.combined_path = MergeRun(spec, plugins, options.out_dir, log);
   return summary;

@@ -60,7 +60,8 @@ struct RunSummary {
 // held-out-camera metrics (one more reconstruction per camera). A
 // simple model calibrated on the per-method costs of docs/performance.md
 // (docs/running.md "Order and progress"); it orders the tasks (longest
-// first) and weights the remaining-time estimate, never a result.
+// first) and weights the remaining-time estimate, never a result. Defined in
+// experiments/task_cost.cc, as is RemainingTimeEstimate.
 double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task);
 
 // The remaining wall time of a run of tasks with expected costs (any
