@@ -3,9 +3,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -22,16 +26,23 @@ using json = nlohmann::json;
 
 namespace {
 
-json ParseJsonFile(const std::string& path) {
-  const std::string text = ReadTextFile(path);
+// parse() of the text of file `path`, nlohmann::json's errors rethrown as
+// hb::Error naming the file.
+template <typename F>
+auto ParsingJson(const std::string& path, F parse) -> decltype(parse()) {
   try {
-    return json::parse(text);
+    return parse();
   } catch (const json::parse_error& e) {
     HB_THROW(path, ": malformed JSON at byte ", e.byte, ": ", e.what());
   } catch (const json::exception& e) {
     // out_of_range for a number like 1e400 that no double holds.
     HB_THROW(path, ": malformed JSON: ", e.what());
   }
+}
+
+json ParseJsonFile(const std::string& path) {
+  const std::string text = ReadTextFile(path);
+  return ParsingJson(path, [&] { return json::parse(text); });
 }
 
 // The last run of digits in a file stem (OpenPose: name_000000000012_keypoints,
@@ -94,23 +105,332 @@ double Number(const json& v, const Where& where) {
   HB_THROW(where(), " is ", v.type_name(), ", not a number");
 }
 
+// The kinds of JSON value, as nlohmann::json's type_name() names them.
+enum class Kind : uint8_t { kNull, kBoolean, kNumber, kString, kArray, kObject, kBinary };
+
+const char* KindName(Kind k) {
+  switch (k) {
+    case Kind::kNull: return "null";
+    case Kind::kBoolean: return "boolean";
+    case Kind::kNumber: return "number";
+    case Kind::kString: return "string";
+    case Kind::kArray: return "array";
+    case Kind::kObject: return "object";
+    case Kind::kBinary: return "binary";
+  }
+  return "unknown";
+}
+
+// One OpenPose file read straight into what ReadOpenPoseFrame checks, without
+// a document (docs/performance.md "Readers"): the top-level value's kind, the
+// "people" array and, of each of its entries, whether it is an object with
+// `field` and that field's values (kind, and the number for numbers). A fast
+// path parses what OpenPose writes; nlohmann::json's SAX interface the rest.
+// A repeated key counts as the DOM counts it: the last one. Nothing is
+// checked while parsing (a malformed file reports its syntax error first, as
+// json::parse does); a syntax error or a number no double holds throws the
+// exception json::parse would.
+class OpenPoseFile {
+ public:
+  using string_t = json::string_t;
+
+  struct Value {
+    Kind kind;
+    double number;  // for kNumber
+  };
+  struct Entry {  // one entry of "people"
+    bool is_object = false;
+    bool has_field = false;
+    Kind field_kind = Kind::kNull;
+    std::vector<Value> values;  // the field's array
+  };
+
+  explicit OpenPoseFile(const std::string& field) : field_(field) {}
+
+  // Parses `text`; the buffers are reused from one file to the next. The
+  // fast path takes what OpenPose writes; whatever it does not take,
+  // nlohmann::json parses (and reports, as json::parse would).
+  void Parse(const std::string& text) {
+    Reset();
+    if (FastParse(text)) return;
+    Reset();
+    json::sax_parse(text, this);
+  }
+
+  bool IsOpenPose() const {
+    return top_kind_ == Kind::kObject && has_people_ && people_kind_ == Kind::kArray;
+  }
+  size_t num_people() const { return num_people_; }
+  const Entry& person(size_t p) const { return people_[p]; }
+
+  // The SAX interface (nlohmann::json::sax_parse).
+  bool null() { return Place(Kind::kNull, kNaN); }
+  bool boolean(bool) { return Place(Kind::kBoolean, 0); }
+  bool number_integer(json::number_integer_t v) {
+    return Place(Kind::kNumber, static_cast<double>(v));
+  }
+  bool number_unsigned(json::number_unsigned_t v) {
+    return Place(Kind::kNumber, static_cast<double>(v));
+  }
+  bool number_float(json::number_float_t v, const string_t&) { return Place(Kind::kNumber, v); }
+  bool string(string_t&) { return Place(Kind::kString, 0); }
+  bool binary(json::binary_t&) { return Place(Kind::kBinary, 0); }
+  bool start_object(std::size_t) { return Open(Kind::kObject); }
+  bool end_object() { return Close(); }
+  bool start_array(std::size_t) { return Open(Kind::kArray); }
+  bool end_array() { return Close(); }
+  bool key(string_t& k) {
+    Key(k);
+    return true;
+  }
+  template <typename Exception>
+  bool parse_error(std::size_t, const std::string&, const Exception& e) {
+    throw e;
+  }
+
+ private:
+  // What an open array or object is.
+  enum class Role : uint8_t { kTop, kPeople, kPerson, kField, kOther };
+
+  // A value starts (a scalar, or an array or object opening): records it
+  // where it belongs and returns the role it has if it is a container.
+  Role Record(Kind kind, double number) {
+    if (stack_.empty()) {
+      top_kind_ = kind;
+      return kind == Kind::kObject ? Role::kTop : Role::kOther;
+    }
+    switch (stack_.back()) {
+      case Role::kTop:
+        if (!slot_) return Role::kOther;
+        has_people_ = true;
+        people_kind_ = kind;
+        num_people_ = 0;
+        return kind == Kind::kArray ? Role::kPeople : Role::kOther;
+      case Role::kPeople: {
+        if (num_people_ == people_.size()) people_.emplace_back();
+        Entry& e = people_[num_people_++];
+        e.is_object = kind == Kind::kObject;
+        e.has_field = false;
+        e.values.clear();
+        return kind == Kind::kObject ? Role::kPerson : Role::kOther;
+      }
+      case Role::kPerson: {
+        if (!slot_) return Role::kOther;
+        Entry& e = people_[num_people_ - 1];
+        e.has_field = true;
+        e.field_kind = kind;
+        e.values.clear();
+        return kind == Kind::kArray ? Role::kField : Role::kOther;
+      }
+      case Role::kField:
+        people_[num_people_ - 1].values.push_back({kind, number});
+        return Role::kOther;
+      case Role::kOther:
+        return Role::kOther;
+    }
+    return Role::kOther;
+  }
+  bool Place(Kind kind, double number) {
+    Record(kind, number);
+    return true;
+  }
+  bool Open(Kind kind) {
+    const Role r = Record(kind, 0);
+    stack_.push_back(r);
+    return true;
+  }
+  bool Close() {
+    stack_.pop_back();
+    return true;
+  }
+  void Key(std::string_view k) {
+    const Role r = stack_.back();
+    slot_ = (r == Role::kTop && k == "people") || (r == Role::kPerson && k == field_);
+  }
+  void Reset() {
+    stack_.clear();
+    top_kind_ = Kind::kNull;
+    has_people_ = false;
+    people_kind_ = Kind::kNull;
+    num_people_ = 0;
+    slot_ = false;
+  }
+
+  // The fast path: a strict subset of JSON parsed into the same events
+  // without nlohmann's lexer (which converts numbers with strtod and copies
+  // every token): strings of printable ASCII without escapes, numbers that
+  // std::from_chars converts (correctly rounded, as strtod: the same doubles;
+  // integers through int64/uint64 as nlohmann::json reads them, so -0 is 0),
+  // nesting up to kFastMaxDepth. False for anything else: a syntax error,
+  // an escape, a byte outside ASCII (nlohmann checks UTF-8), a UTF-8
+  // byte-order mark, a number out of range; the caller then parses it all
+  // again with nlohmann::json.
+  static constexpr int kFastMaxDepth = 32;
+  bool FastParse(const std::string& text) {
+    p_ = text.data();
+    end_ = p_ + text.size();
+    if (!FastValue(0)) return false;
+    SkipSpace();
+    return p_ == end_;
+  }
+  void SkipSpace() {
+    while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
+  }
+  bool FastValue(int depth) {
+    SkipSpace();
+    if (p_ == end_ || depth > kFastMaxDepth) return false;
+    switch (*p_) {
+      case '{':
+      case '[':
+        return FastContainer(depth);
+      case '"': {
+        std::string_view str;
+        return FastString(&str) && Place(Kind::kString, 0);
+      }
+      case 't': return FastLiteral("true") && Place(Kind::kBoolean, 0);
+      case 'f': return FastLiteral("false") && Place(Kind::kBoolean, 0);
+      case 'n': return FastLiteral("null") && Place(Kind::kNull, kNaN);
+      default: return FastNumber();
+    }
+  }
+  // An object or array from its opening bracket: its values (an object's
+  // after their keys) and its closing bracket.
+  bool FastContainer(int depth) {
+    const bool object = *p_ == '{';
+    const char close = object ? '}' : ']';
+    ++p_;
+    Open(object ? Kind::kObject : Kind::kArray);
+    SkipSpace();
+    if (p_ < end_ && *p_ == close) {
+      ++p_;
+      return Close();
+    }
+    while (true) {
+      if (object) {
+        SkipSpace();
+        std::string_view k;
+        if (!FastString(&k)) return false;
+        SkipSpace();
+        if (p_ == end_ || *p_ != ':') return false;
+        ++p_;
+        Key(k);
+      }
+      if (!FastValue(depth + 1)) return false;
+      SkipSpace();
+      if (p_ == end_) return false;
+      if (*p_ == ',') {
+        ++p_;
+        continue;
+      }
+      if (*p_ != close) return false;
+      ++p_;
+      return Close();
+    }
+  }
+  bool FastLiteral(std::string_view word) {
+    if (static_cast<size_t>(end_ - p_) < word.size() || std::string_view(p_, word.size()) != word)
+      return false;
+    p_ += word.size();
+    return true;
+  }
+  bool FastString(std::string_view* out) {
+    if (p_ == end_ || *p_ != '"') return false;
+    const char* start = ++p_;
+    while (p_ < end_ && *p_ != '"') {
+      const unsigned char ch = static_cast<unsigned char>(*p_);
+      if (ch < 0x20 || ch > 0x7e || ch == '\\') return false;
+      ++p_;
+    }
+    if (p_ == end_) return false;
+    *out = std::string_view(start, static_cast<size_t>(p_ - start));
+    ++p_;
+    return true;
+  }
+  // JSON's number grammar: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?
+  bool FastNumber() {
+    const auto digit = [&](const char* q) { return q < end_ && *q >= '0' && *q <= '9'; };
+    const char* q = p_;
+    if (q < end_ && *q == '-') ++q;
+    if (!digit(q)) return false;
+    if (*q == '0') {
+      ++q;
+    } else {
+      while (digit(q)) ++q;
+    }
+    bool integer = true;
+    if (q < end_ && *q == '.') {
+      integer = false;
+      ++q;
+      if (!digit(q)) return false;
+      while (digit(q)) ++q;
+    }
+    if (q < end_ && (*q == 'e' || *q == 'E')) {
+      integer = false;
+      ++q;
+      if (q < end_ && (*q == '+' || *q == '-')) ++q;
+      if (!digit(q)) return false;
+      while (digit(q)) ++q;
+    }
+    double v = 0;
+    if (integer && *p_ == '-') {
+      int64_t i = 0;
+      const auto r = std::from_chars(p_, q, i);
+      if (r.ec != std::errc() || r.ptr != q) return false;
+      v = static_cast<double>(i);
+    } else if (integer) {
+      uint64_t u = 0;
+      const auto r = std::from_chars(p_, q, u);
+      if (r.ec != std::errc() || r.ptr != q) return false;
+      v = static_cast<double>(u);
+    } else {
+      const auto r = std::from_chars(p_, q, v);
+      if (r.ec != std::errc() || r.ptr != q || !std::isfinite(v)) return false;
+    }
+    p_ = q;
+    return Place(Kind::kNumber, v);
+  }
+
+  const std::string& field_;
+  const char* p_ = nullptr;  // the fast path's position in the text, and its end
+  const char* end_ = nullptr;
+  std::vector<Role> stack_;  // the open arrays and objects
+  bool slot_ = false;        // the value after the last key is "people" or the field
+  Kind top_kind_ = Kind::kNull;
+  bool has_people_ = false;
+  Kind people_kind_ = Kind::kNull;
+  std::vector<Entry> people_;  // the first num_people_ are this file's
+  size_t num_people_ = 0;
+};
+
+// A number of an OpenPose field (null = NaN); `where()` names it, built only
+// for an error.
+template <typename Where>
+double Number(const OpenPoseFile::Value& v, const Where& where) {
+  if (v.kind == Kind::kNumber) return v.number;
+  if (v.kind == Kind::kNull) return kNaN;
+  HB_THROW(where(), " is ", KindName(v.kind), ", not a number");
+}
+
 // OpenPose: people[].<field> = [x, y, c] * n; c = 0 and a point with x = 0 or
 // y = 0 are missing (OpenPose writes (0, 0, 0) for a missing point; some
 // writers keep a confidence there). Those with confidence > 0 are counted.
+// `reader` holds the buffers of the camera's files.
 std::vector<Person> ReadOpenPoseFrame(const std::string& file, const std::string& field,
                                       size_t num_keypoints, const std::string& layout_name,
-                                      int* zero_coordinate_points) {
-  const json doc = ParseJsonFile(file);
-  if (!doc.is_object() || !doc.contains("people") || !doc["people"].is_array())
+                                      OpenPoseFile* reader, int* zero_coordinate_points) {
+  const std::string text = ReadTextFile(file);
+  ParsingJson(file, [&] { reader->Parse(text); });
+  if (!reader->IsOpenPose())
     HB_THROW(file, ": not an OpenPose file (needs an object with a \"people\" array)");
   std::vector<Person> persons;
-  const json& people = doc["people"];
-  for (size_t p = 0; p < people.size(); ++p) {
+  for (size_t p = 0; p < reader->num_people(); ++p) {
     const std::string where = StrCat(file, ": people[", p, "].", field);
-    if (!people[p].is_object() || !people[p].contains(field))
+    const OpenPoseFile::Entry& entry = reader->person(p);
+    if (!entry.is_object || !entry.has_field)
       HB_THROW(file, ": people[", p, "] has no \"", field, "\"");
-    const json& arr = people[p][field];
-    if (!arr.is_array()) HB_THROW(where, " is ", arr.type_name(), ", not an array");
+    if (entry.field_kind != Kind::kArray)
+      HB_THROW(where, " is ", KindName(entry.field_kind), ", not an array");
+    const std::vector<OpenPoseFile::Value>& arr = entry.values;
     if (arr.empty()) continue;  // OpenPose writes [] for parts it did not run
     if (arr.size() != 3 * num_keypoints)
       HB_THROW(where, " has ", arr.size(), " numbers (", arr.size() / 3.0, " keypoints), expected ",
@@ -224,10 +544,11 @@ CameraFrames ReadOpenPoseCamera(const std::string& dir, const std::string& camer
                                 const std::string& field, size_t num_keypoints,
                                 const std::string& layout_name) {
   CameraFrames cam;
+  OpenPoseFile reader(field);
   for (const auto& [id, file] : FrameFiles(dir, camera)) {
     cam.ids.push_back(id);
-    cam.persons.push_back(
-        ReadOpenPoseFrame(file, field, num_keypoints, layout_name, &cam.zero_coordinate_points));
+    cam.persons.push_back(ReadOpenPoseFrame(file, field, num_keypoints, layout_name, &reader,
+                                            &cam.zero_coordinate_points));
   }
   return cam;
 }

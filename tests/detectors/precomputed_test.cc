@@ -10,9 +10,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
+#include <string>
 #include <tuple>
 
 #include "core/error.h"
@@ -520,6 +522,54 @@ TEST(Precomputed, OpenPosePointsWithOneZeroCoordinateAreMissing) {
   EXPECT_EQ(d.cameras[2].zero_coordinate_points, 0);  // (0, 0, 0): ordinary missing point
   ASSERT_EQ(d.notes.size(), 2u);
   EXPECT_THAT(d.notes[1], AllOf(HasSubstr("x = 0 or y = 0"), HasSubstr("c1 2, c2 0, c3 0")));
+}
+
+// The OpenPose reader takes the files OpenPose writes on a fast path and
+// leaves the rest of JSON to nlohmann::json: a UTF-8 byte-order mark, text
+// beyond ASCII, an escaped key, a repeated key (the last counts, as in
+// json::parse), exponents, other whitespace read as json::parse reads them.
+TEST(Precomputed, OpenPoseFilesBeyondTheFastPathReadTheSame) {
+  testing::TempDir plain, other;
+  WriteOpenPose(plain, 2, {{{0, 0, 1}, "12, 34.5, 1"}, {{0, 1, 2}, "-0, 7, 0.5"}});
+  WriteOpenPose(other, 2, {{{0, 0, 1}, "1.2e1, 345E-1, 1.0"}, {{0, 1, 2}, "0, 70e-1, 5e-1"}});
+  const auto rewrite = [&](const std::string& file, const std::string& from,
+                           const std::string& to, const std::string& prefix = "") {
+    std::ifstream in(file);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (size_t pos = text.find(from); pos != std::string::npos; pos = text.find(from, pos + to.size()))
+      text.replace(pos, from.size(), to);
+    testing::WriteFile(file, prefix + text);
+  };
+  const std::string c2 = other.File("c2/c2_000000000000_keypoints.json");
+  rewrite(c2, "{\"people\": [",
+          "{\"version\": \"caf\xC3\xA9\", \"peo\\u0070le\": 1, \"people\": [", "\xEF\xBB\xBF");
+  rewrite(c2, "{\"pose_keypoints_2d\": [",
+          "{\"pose_keypoints_2d\": \"x\", \"pose_keypoints_2d\": [");
+  rewrite(other.File("c3/c3_000000000001_keypoints.json"), ", ", ",\n\t\r ");
+  PrecomputedOptions o = FixtureOptions("openpose_json");
+  o.path = "{camera}";
+  DetectorInput in;
+  in.rig = &FixtureRig();
+  in.keypoints = &Fixture5();
+  in.source_path = plain.path();
+  const PrecomputedDetections a = PrecomputedDetector(o).DetectWithDetails(in);
+  in.source_path = other.path();
+  const PrecomputedDetections b = PrecomputedDetector(o).DetectWithDetails(in);
+  ASSERT_EQ(a.observations.num_frames(), 2);
+  ASSERT_EQ(b.observations.num_frames(), 2);
+  for (int t = 0; t < 2; ++t)
+    for (int c = 0; c < 3; ++c)
+      for (int j = 0; j < Fixture5().size(); ++j) {
+        const Detection2D& da = a.observations.at(t, c, j);
+        const Detection2D& db = b.observations.at(t, c, j);
+        EXPECT_EQ(da.IsMissing(), db.IsMissing()) << t << " " << c << " " << j;
+        if (!da.IsMissing()) {
+          EXPECT_TRUE(da.u == db.u && da.v == db.v && da.confidence == db.confidence)
+              << t << " " << c << " " << j;
+        }
+      }
+  EXPECT_EQ(a.notes, b.notes);
+  EXPECT_DOUBLE_EQ(a.observations.at(0, 0, Fixture5().IndexOf("head")).u, 12);
 }
 
 // A person of 133 (or 136) keypoints in each camera's MMPose file: keypoint j
