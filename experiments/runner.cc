@@ -476,9 +476,9 @@ RunSummary RunExperiment(const ExperimentSpec& spec, const Plugins& plugins,
 
   // Longest first (ties in the experiment's order), so that the last task
   // to start is a short one and the jobs finish together.
-  std::vector<double> costs(todo.size());
-  for (size_t i = 0; i < todo.size(); ++i)
-    costs[i] = ExpectedTaskCost(expanded.points[todo[i]->sweep_point], *todo[i]);
+  // A task that takes a fit another computes for the run's cache costs what
+  // remains (ExpectedRunCosts).
+  std::vector<double> costs = ExpectedRunCosts(expanded, todo);
   {
     std::vector<size_t> order(todo.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;

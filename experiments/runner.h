@@ -61,8 +61,21 @@ struct RunSummary {
 // simple model calibrated on the per-method costs of docs/performance.md
 // (docs/running.md "Order and progress"); it orders the tasks (longest
 // first) and weights the remaining-time estimate, never a result. Defined in
-// experiments/task_cost.cc, as is RemainingTimeEstimate.
+// experiments/task_cost.cc, as are ExpectedRunCosts and RemainingTimeEstimate.
 double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task);
+
+// The expected costs of the tasks of one run (ExpectedTaskCost each),
+// knowing which tasks share a two-stage fit through the run's cache
+// (CachedTwoStageFit, methods/two_stage.h): the two_stage and end_to_end tasks
+// of the same detections and sweep point whose two-stage options agree
+// (end_to_end's initialisation is the two-stage defaults with its
+// min_confidence). The costliest of them (the first of equals) starts first
+// and is charged the fit; each other is charged what it costs with the fit
+// given (a two_stage task: turning it into a reconstruction, almost nothing;
+// an end_to_end task: its trajectory fit). Held-out-camera fits are never
+// shared.
+std::vector<double> ExpectedRunCosts(const ExpandedExperiment& expanded,
+                                     const std::vector<const TaskSpec*>& tasks);
 
 // The remaining wall time of a run of tasks with expected costs (any
 // positive unit, e.g. ExpectedTaskCost), `jobs` at a time: the seconds per

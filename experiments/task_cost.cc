@@ -7,11 +7,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "experiments/runner.h"
+#include "methods/end_to_end.h"
+#include "methods/two_stage.h"
 
 namespace hb {
 
@@ -47,10 +51,45 @@ constexpr double kMlpPerObservationS = 0.13e-6;        // per AdamW iteration x 
 constexpr double kMlpPerWeightS = 0.55e-9;             // per AdamW iteration x frame x network weight
 constexpr double kMlpPretrainShare = 0.3;              // a pretraining iteration's share of a network pass
 constexpr double kUnknownMethodPerFrameS = 1e-3;       // a plugin the model does not know
+// A two_stage task that takes its fit from the run's cache still turns it
+// into a reconstruction (forward kinematics per frame): per frame x keypoint.
+constexpr double kTwoStageReusedPerMarkerS = 0.5e-6;
 
-}  // namespace
+// The options of the two-stage fit a task computes through CachedTwoStageFit
+// (methods/two_stage.h), as its cache key holds them: a two_stage task's own
+// options, end_to_end's initialisation (the two-stage defaults with its
+// min_confidence, methods/end_to_end.cc EndToEndMethod::Reconstruct); "" for
+// other methods, or options that do not parse (then nothing is shared).
+std::string TwoStageFitOptions(const TaskSpec& task) {
+  const std::set<std::string> ignored = {"name", "plugin"};
+  try {
+    TwoStageOptions two_stage;
+    if (task.method->plugin == "two_stage") {
+      TwoStageOptions::Fields().Apply(task.method->effective, &two_stage, ignored);
+    } else if (task.method->plugin == "end_to_end") {
+      EndToEndOptions e;
+      EndToEndOptions::Fields().Apply(task.method->effective, &e, ignored);
+      two_stage.views.min_confidence = e.min_confidence;
+    } else {
+      return "";
+    }
+    return TwoStageOptions::Fields().Dump(two_stage).ToYaml();
+  } catch (const Error&) {
+    return "";
+  }
+}
 
-double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
+// A task's expected cost; the part of it that is the two-stage fit of the
+// main reconstruction (robust triangulation and the model fit; 0 for methods
+// without one); what the task still costs when it takes that fit from the
+// run's cache instead.
+struct TaskCost {
+  double total = 0;
+  double two_stage_fit = 0;
+  double with_cached_fit = 0;
+};
+
+TaskCost ExpectedCostParts(const ExperimentSpec& point, const TaskSpec& task) {
   const DataOptions& data = point.data;
   const double frames =
       data.source == "synthetic" ? std::max(1.0, data.duration_s * data.fps_hz) : 300.0;
@@ -62,6 +101,7 @@ double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
   const double pairs = keypoints * cameras * (cameras - 1) / 2;
   const double robust = frames * (kRobustPerViewS * views + kRobustPerPairS * pairs);
   const double two_stage = robust + frames * kTwoStageFitPerMarkerS * keypoints;
+  TaskCost out;
   const std::string& plugin = task.method->plugin;
   const ConfigNode& options = task.method->effective;
   double cost = frames * kUnknownMethodPerFrameS;
@@ -71,6 +111,7 @@ double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
     cost = robust;
   } else if (plugin == "two_stage") {
     cost = two_stage;
+    out.two_stage_fit = two_stage;
   } else if (plugin == "end_to_end") {
     if (OptionText(options, "trajectory") == "mlp") {
       // Weights of the network: 2 L inputs, the hidden widths, one output per
@@ -93,10 +134,49 @@ double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
     } else {
       cost = two_stage + frames * kBSplinePerObservationS * views;
     }
+    out.two_stage_fit = two_stage;
   }
-  // The held-out-camera metrics reconstruct once more without each camera.
+  // The held-out-camera metrics reconstruct once more without each camera
+  // (those fits are never shared: the cache serves only the full rig).
   if (point.metrics.held_out_camera) cost *= 1 + cameras;
-  return cost;
+  out.total = cost;
+  out.with_cached_fit = cost - out.two_stage_fit;
+  if (plugin == "two_stage") out.with_cached_fit += frames * keypoints * kTwoStageReusedPerMarkerS;
+  return out;
+}
+
+}  // namespace
+
+double ExpectedTaskCost(const ExperimentSpec& point, const TaskSpec& task) {
+  return ExpectedCostParts(point, task).total;
+}
+
+std::vector<double> ExpectedRunCosts(const ExpandedExperiment& expanded,
+                                     const std::vector<const TaskSpec*>& tasks) {
+  std::vector<TaskCost> parts(tasks.size());
+  // Tasks computing the same two-stage fit in the run's cache: the scope the
+  // runner gives the cache (detections and model of the sweep point) and the
+  // fit's options.
+  std::map<std::string, std::vector<size_t>> groups;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const TaskSpec& t = *tasks[i];
+    parts[i] = ExpectedCostParts(expanded.points[t.sweep_point], t);
+    const std::string fit = TwoStageFitOptions(t);
+    if (!fit.empty())
+      groups[StrCat(t.detections_id, "\n", t.sweep_point, "\n", fit)].push_back(i);
+  }
+  std::vector<double> costs(tasks.size());
+  for (size_t i = 0; i < tasks.size(); ++i) costs[i] = parts[i].total;
+  for (const auto& [key, members] : groups) {
+    // The costliest (the first of equals) starts first and computes the fit;
+    // the others take it from the cache.
+    size_t first = members[0];
+    for (size_t i : members)
+      if (parts[i].total > parts[first].total) first = i;
+    for (size_t i : members)
+      if (i != first) costs[i] = parts[i].with_cached_fit;
+  }
+  return costs;
 }
 
 RemainingTimeEstimate::RemainingTimeEstimate(std::vector<double> costs, int jobs)

@@ -279,7 +279,68 @@ TEST(ExpectedTaskCost, OrdersMethodsAndGrowsWithTheTrial) {
   }
 }
 
-// Tasks start longest first (end_to_end, then two_stage, then dlt; the
+// A run of two_stage and end_to_end computes the two-stage fit once per
+// trial and detector (CachedTwoStageFit): the costliest task of those whose
+// two-stage options agree is charged it, the others what they cost with the
+// fit given; tasks of another trial, with other two-stage options, or not in
+// the run compute their own (docs/running.md "Order and progress").
+TEST(ExpectedRunCosts, ChargesATwoStageFitSharedThroughTheCacheOnce) {
+  const std::string head =
+      "name: shared_cost_test\n"
+      "seed: 1\n"
+      "data: {subjects: 2, tasks: [A], duration_s: 10, rig: ring, num_cameras: 8}\n"
+      "detectors:\n"
+      "  - {name: good, plugin: synthetic_error, preset: rtm_hand5}\n"
+      "methods:\n"
+      "  - {name: two_stage, plugin: two_stage}\n"
+      "  - {name: bspline, plugin: end_to_end}\n"
+      "  - {name: mlp, plugin: end_to_end, trajectory: mlp}\n"
+      "  - {name: strict, plugin: two_stage, min_confidence: 0.5}\n"
+      "  - {name: dlt, plugin: dlt}\n";
+  for (const bool held_out : {false, true}) {
+    SCOPED_TRACE(held_out ? "held-out-camera metrics" : "no held-out-camera metrics");
+    const ExpandedExperiment expanded = ExpandTasks(
+        Spec(head + (held_out ? "metrics: {held_out_camera: true}\n" : "")), MakeBuiltinPlugins());
+    ASSERT_EQ(expanded.tasks.size(), 10u);
+    std::vector<const TaskSpec*> all;
+    for (const TaskSpec& t : expanded.tasks) all.push_back(&t);
+    const std::vector<double> costs = ExpectedRunCosts(expanded, all);
+    ASSERT_EQ(costs.size(), all.size());
+    std::map<std::string, std::map<std::string, double>> alone, run;  // [trial][method]
+    for (size_t i = 0; i < all.size(); ++i) {
+      const TaskSpec& t = *all[i];
+      alone[t.trial_id][t.method->name] = ExpectedTaskCost(expanded.points[t.sweep_point], t);
+      run[t.trial_id][t.method->name] = costs[i];
+    }
+    ASSERT_EQ(run.size(), 2u);
+    const double cameras = 8;
+    for (auto& [trial, c] : run) {
+      SCOPED_TRACE(trial);
+      std::map<std::string, double>& a = alone[trial];
+      // The costliest computes the fit; two_stage and bspline take it.
+      EXPECT_DOUBLE_EQ(c["mlp"], a["mlp"]);
+      const double fit = held_out ? a["two_stage"] / (1 + cameras) : a["two_stage"];
+      EXPECT_NEAR(c["bspline"], a["bspline"] - fit, 1e-9 * a["bspline"]);
+      EXPECT_GT(c["two_stage"], 0);
+      EXPECT_LT(c["two_stage"] - (a["two_stage"] - fit), 0.01 * fit);
+      EXPECT_LT(c["two_stage"], c["dlt"] + (a["two_stage"] - fit));
+      // Other two-stage options: its own fit. No fit: unchanged.
+      EXPECT_DOUBLE_EQ(c["strict"], a["strict"]);
+      EXPECT_DOUBLE_EQ(c["dlt"], a["dlt"]);
+    }
+    // A two_stage task whose end_to_end task is not in the run (done
+    // before) computes the fit itself.
+    std::vector<const TaskSpec*> two_stage_only;
+    for (const TaskSpec* t : all)
+      if (t->method->name == "two_stage") two_stage_only.push_back(t);
+    const std::vector<double> alone_costs = ExpectedRunCosts(expanded, two_stage_only);
+    for (size_t i = 0; i < two_stage_only.size(); ++i)
+      EXPECT_DOUBLE_EQ(alone_costs[i], alone[two_stage_only[i]->trial_id]["two_stage"]);
+  }
+}
+
+// Tasks start longest first (end_to_end, then dlt, then two_stage, which
+// takes end_to_end's fit from the run's cache and costs almost nothing; the
 // plain progress lines say the order with one job), and neither the order
 // nor the progress reporting changes a number: the same results as a run
 // without progress, with two jobs, and as runs of each method alone (where
@@ -311,7 +372,7 @@ TEST(Runner, RunsLongestFirstAndProgressChangesNoResult) {
     if (line.rfind("[", 0) == 0) ran.push_back(line.substr(line.find("] ") + 2));
   ASSERT_EQ(ran.size(), 6u) << log.str();
   for (int k = 0; k < 6; ++k)
-    EXPECT_THAT(ran[k], HasSubstr(k < 2 ? " end_to_end: ok" : k < 4 ? " two_stage: ok" : " dlt: ok"))
+    EXPECT_THAT(ran[k], HasSubstr(k < 2 ? " end_to_end: ok" : k < 4 ? " dlt: ok" : " two_stage: ok"))
         << k;
   RunSpec(Spec(head + methods), dir.File("plain"), 2);
   const std::string told = NumericContent(dir.File("told/results.h5"));
