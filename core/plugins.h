@@ -102,7 +102,7 @@ class IntermediateCache {
 
 // Where a long computation inside a method (an iterative fit) says how far
 // it is, for the person waiting: the runner shows it under its progress bar
-// on a terminal (experiments/runner.cc, docs/running.md "Progress"). Progress
+// on a terminal (experiments/run_progress.cc, docs/running.md "Progress"). Progress
 // must never change a result, and no result records it: a fit calls
 // ReportProgress and carries on. Called from the task's own thread, once per
 // iteration at most, so an implementation must be cheap.

@@ -57,8 +57,7 @@ constexpr double kTwoStageReusedPerMarkerS = 0.5e-6;
 
 // The options of the two-stage fit a task computes through CachedTwoStageFit
 // (methods/two_stage.h), as its cache key holds them: a two_stage task's own
-// options, end_to_end's initialisation (the two-stage defaults with its
-// min_confidence, methods/end_to_end.cc EndToEndMethod::Reconstruct); "" for
+// options, end_to_end's initialisation (EndToEndOptions::InitOptions); "" for
 // other methods, or options that do not parse (then nothing is shared).
 std::string TwoStageFitOptions(const TaskSpec& task) {
   const std::set<std::string> ignored = {"name", "plugin"};
@@ -69,7 +68,7 @@ std::string TwoStageFitOptions(const TaskSpec& task) {
     } else if (task.method->plugin == "end_to_end") {
       EndToEndOptions e;
       EndToEndOptions::Fields().Apply(task.method->effective, &e, ignored);
-      two_stage.views.min_confidence = e.min_confidence;
+      two_stage = e.InitOptions();
     } else {
       return "";
     }

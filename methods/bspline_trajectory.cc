@@ -16,26 +16,10 @@
 
 namespace hb {
 
-namespace {
-
 using bspline_internal::BSplineProblem;
 using bspline_internal::ControlRange;
 using bspline_internal::CountBSplineBlocks;
 using bspline_internal::SplineWindow;
-
-void CheckObjectiveOptions(const ReprojectionObjectiveOptions& o) {
-  if (!(o.huber_px > 0))
-    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", o.huber_px,
-             ". Violated constraint: huber_px > 0");
-  if (!(o.offset_weight >= 0))
-    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", o.offset_weight,
-             ". Violated constraint: offset_weight >= 0");
-  if (!(o.min_confidence >= 0 && o.min_confidence <= 1))
-    HB_THROW("ReprojectionObjectiveOptions::min_confidence = ", o.min_confidence,
-             ". Violated constraint: 0 <= min_confidence <= 1");
-}
-
-}  // namespace
 
 double EstimateBSplineProblemBytes(const Observations2D& observations, const KinematicModel& model,
                                    const ReprojectionObjectiveOptions& objective) {
@@ -516,7 +500,7 @@ ModelFit FitBSplineTrajectory(const Observations2D& observations, const Rig& rig
                               const ReprojectionObjectiveOptions& objective,
                               const BSplineTrajectoryOptions& options, ProgressSink* progress) {
   const auto start = std::chrono::steady_clock::now();
-  CheckObjectiveOptions(objective);
+  objective.Check();
   options.Check();
   CheckTrajectoryFitInput(observations, rig);
   const UniformCubicBSpline spline =
@@ -597,7 +581,7 @@ BSplineProblemEvaluation EvaluateBSplineProblem(
     const Eigen::VectorXd& scales, const MarkerPoints& offsets,
     const ReprojectionObjectiveOptions& objective, bool compress_residuals,
     Eigen::VectorXd* parameters, const Eigen::VectorXd* set_parameters) {
-  CheckObjectiveOptions(objective);
+  objective.Check();
   CheckTrajectoryFitInput(observations, rig);
   if (control.rows() != spline.num_control_points() || control.cols() != model.num_coordinates() ||
       scales.size() != model.num_scales() || offsets.rows() != model.num_markers())

@@ -62,6 +62,12 @@ void EndToEndOptions::ApplyMlpPreset() {
   }
 }
 
+TwoStageOptions EndToEndOptions::InitOptions() const {
+  TwoStageOptions o;
+  o.views.min_confidence = min_confidence;
+  return o;
+}
+
 ReprojectionObjectiveOptions EndToEndOptions::Objective() const {
   ReprojectionObjectiveOptions o;
   o.huber_px = huber_px;
@@ -96,8 +102,7 @@ Reconstruction EndToEndMethod::Reconstruct(const MethodInput& input) const {
   // A trial too long for the fit's memory fails before the initialisation.
   if (options_.trajectory == "bspline")
     CheckBSplineProblemSize(observations, *input.model, options_.Objective(), options_.bspline);
-  TwoStageOptions two_stage;
-  two_stage.views.min_confidence = options_.min_confidence;
+  const TwoStageOptions two_stage = options_.InitOptions();
   // The run's two_stage task for this trial and detector computes the same
   // fit when its options are these: computed once (CachedTwoStageFit).
   const std::shared_ptr<const ModelFit> init_fit = CachedTwoStageFit(input, two_stage);

@@ -25,6 +25,7 @@
 #include "methods/mlp_trajectory.h"
 #include "methods/model_fit.h"
 #include "methods/reprojection_objective.h"
+#include "methods/two_stage.h"
 
 namespace hb {
 
@@ -61,6 +62,10 @@ struct EndToEndOptions {
   std::string mlp_preset = "default";
   MlpTrajectoryOptions mlp;
 
+  // The options of the two-stage initialisation: TwoStageOptions() with
+  // min_confidence (the run's cache shares the fit with a two_stage task of
+  // the same options, methods/two_stage.h CachedTwoStageFit).
+  TwoStageOptions InitOptions() const;
   // The objective's options as given (huber_px as the threshold).
   ReprojectionObjectiveOptions Objective() const;
   // The objective the plugin fits from the initial fit `init`: Objective()

@@ -71,12 +71,7 @@ void CheckProblemInputs(const Observations2D& observations, const Rig& rig,
              " frames");
   if (!init.scales.allFinite() || !init.offsets.allFinite())
     HB_THROW("MLP trajectory: init scales or offsets are not finite");
-  if (!(objective.huber_px > 0))
-    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", objective.huber_px,
-             ". Violated constraint: huber_px > 0");
-  if (!(objective.offset_weight >= 0))
-    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", objective.offset_weight,
-             ". Violated constraint: offset_weight >= 0");
+  objective.Check();
 }
 
 // The output map of coordinate i: its range, the init's mean and spread over

@@ -8,6 +8,18 @@
 
 namespace hb {
 
+void ReprojectionObjectiveOptions::Check() const {
+  if (!(huber_px > 0))
+    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", huber_px,
+             ". Violated constraint: huber_px > 0");
+  if (!(offset_weight >= 0))
+    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", offset_weight,
+             ". Violated constraint: offset_weight >= 0");
+  if (!(min_confidence >= 0 && min_confidence <= 1))
+    HB_THROW("ReprojectionObjectiveOptions::min_confidence = ", min_confidence,
+             ". Violated constraint: 0 <= min_confidence <= 1");
+}
+
 namespace {
 
 // Checks the fit against the observations, rig and model (the messages of
@@ -16,18 +28,14 @@ namespace {
 // (in front of the camera, finite pixel), and counts every one that takes part.
 // Returns J, the number of keypoints with a model marker.
 template <typename Visit>
-int ForEachReprojection(const Observations2D& observations, const Rig& rig, const KinematicModel& model,
-                        const ModelFit& fit, const ReprojectionObjectiveOptions& options,
-                        int64_t* num_detections, Visit&& visit) {
+int ForEachReprojection(const Observations2D& observations, const Rig& rig,
+                        const KinematicModel& model, const ModelFit& fit,
+                        const ReprojectionObjectiveOptions& options, int64_t* num_detections,
+                        Visit&& visit) {
   const int T = observations.num_frames();
   const int C = observations.num_cameras();
   const int M = model.num_markers();
-  if (!(options.huber_px > 0))
-    HB_THROW("ReprojectionObjectiveOptions::huber_px = ", options.huber_px,
-             ". Violated constraint: huber_px > 0");
-  if (!(options.offset_weight >= 0))
-    HB_THROW("ReprojectionObjectiveOptions::offset_weight = ", options.offset_weight,
-             ". Violated constraint: offset_weight >= 0");
+  options.Check();
   if (static_cast<int>(rig.size()) != C)
     HB_THROW("EvaluateReprojectionObjective: the observations have ", C, " cameras, the rig has ",
              rig.size());
@@ -75,10 +83,9 @@ int ForEachReprojection(const Observations2D& observations, const Rig& rig, cons
 
 }  // namespace
 
-ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D& observations,
-                                                         const Rig& rig, const KinematicModel& model,
-                                                         const ModelFit& fit,
-                                                         const ReprojectionObjectiveOptions& options) {
+ReprojectionObjectiveValue EvaluateReprojectionObjective(
+    const Observations2D& observations, const Rig& rig, const KinematicModel& model,
+    const ModelFit& fit, const ReprojectionObjectiveOptions& options) {
   ReprojectionObjectiveValue value;
   double sum = 0;
   const int J = ForEachReprojection(observations, rig, model, fit, options, &value.num_detections,
@@ -106,9 +113,11 @@ std::vector<double> ReprojectionErrorsPx(const Observations2D& observations, con
 
 Observations2D GateDetectionsByReprojection(const Observations2D& observations, const Rig& rig,
                                             const KinematicModel& model, const ModelFit& fit,
-                                            const ReprojectionObjectiveOptions& options, double gate_px,
-                                            int64_t* num_used, int64_t* num_dropped) {
-  if (!(gate_px > 0)) HB_THROW("GateDetectionsByReprojection: gate_px = ", gate_px, "; must be > 0");
+                                            const ReprojectionObjectiveOptions& options,
+                                            double gate_px, int64_t* num_used,
+                                            int64_t* num_dropped) {
+  if (!(gate_px > 0))
+    HB_THROW("GateDetectionsByReprojection: gate_px = ", gate_px, "; must be > 0");
   Observations2D gated = observations;
   int64_t used = 0, dropped = 0;
   ForEachReprojection(observations, rig, model, fit, options, &used,

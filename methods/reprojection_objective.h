@@ -25,9 +25,14 @@
 namespace hb {
 
 struct ReprojectionObjectiveOptions {
-  double huber_px = 1;         // Huber threshold delta on the reprojection error norm, px (optax default, paper F.4)
+  double huber_px =
+      1;  // Huber threshold delta on the reprojection error norm, px (optax default, paper F.4)
   double offset_weight = 1e3;  // lambda_beta (paper F.4), per m^2
   double min_confidence = 0;   // detections with confidence below this are ignored
+
+  // huber_px > 0, offset_weight >= 0, 0 <= min_confidence <= 1; throws
+  // hb::Error naming the field, the value and the rule.
+  void Check() const;
 };
 
 struct ReprojectionObjectiveValue {
@@ -72,8 +77,9 @@ inline bool UsesDetection(const Detection2D& d, const ReprojectionObjectiveOptio
 // = frames), the rig (cameras) or the model (coordinates, scales, offsets),
 // when a non-failed row, a scale or an offset is not finite, or when
 // huber_px <= 0 or offset_weight < 0.
-ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D&, const Rig&, const KinematicModel&,
-                                                         const ModelFit& fit, const ReprojectionObjectiveOptions&);
+ReprojectionObjectiveValue EvaluateReprojectionObjective(const Observations2D&, const Rig&,
+                                                         const KinematicModel&, const ModelFit& fit,
+                                                         const ReprojectionObjectiveOptions&);
 
 // The reprojection error norms (px) of the detections that take part in the
 // objective (UsesDetection, a model marker, projecting in front of the camera),
@@ -101,7 +107,8 @@ double AdaptiveHuberPx(std::vector<double> errors_px, double median_factor, doub
 // when gate_px is not > 0.
 Observations2D GateDetectionsByReprojection(const Observations2D& observations, const Rig& rig,
                                             const KinematicModel& model, const ModelFit& fit,
-                                            const ReprojectionObjectiveOptions& options, double gate_px,
-                                            int64_t* num_used, int64_t* num_dropped);
+                                            const ReprojectionObjectiveOptions& options,
+                                            double gate_px, int64_t* num_used,
+                                            int64_t* num_dropped);
 
 }  // namespace hb

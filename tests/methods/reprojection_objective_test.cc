@@ -133,6 +133,28 @@ TEST_F(ReprojectionObjectiveTest, BadInput) {
                Error);
 }
 
+// One check of the objective's options, for the objective and both trajectory fits.
+TEST(ReprojectionObjectiveOptions, CheckNamesTheFieldAndTheRule) {
+  EXPECT_NO_THROW(ReprojectionObjectiveOptions().Check());
+  const auto message = [](const ReprojectionObjectiveOptions& o) {
+    try {
+      o.Check();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  ReprojectionObjectiveOptions o;
+  o.huber_px = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(message(o), HasSubstr("ReprojectionObjectiveOptions::huber_px = nan. Violated constraint: huber_px > 0"));
+  o = {};
+  o.offset_weight = -1;
+  EXPECT_THAT(message(o), HasSubstr("offset_weight = -1. Violated constraint: offset_weight >= 0"));
+  o = {};
+  o.min_confidence = 1.5;
+  EXPECT_THAT(message(o), HasSubstr("min_confidence = 1.5. Violated constraint: 0 <= min_confidence <= 1"));
+}
+
 TEST_F(ReprojectionObjectiveTest, ErrorsOfTheDetectionsInTheObjective) {
   // The two detections of the fixture, in (frame, camera, keypoint) order.
   std::vector<double> e = ReprojectionErrorsPx(observations_, rig_, model_, fit_, {});
