@@ -77,7 +77,7 @@ hb_library(hb_core DIRS core core/calibration
         opencv_core opencv_imgproc opencv_calib3d opencv_aruco opencv_imgcodecs opencv_videoio
         PRIVATE tomlplusplus::tomlplusplus hb_version)
 hb_library(hb_detectors DIRS detectors
-  LINKS PUBLIC hb_core opencv_dnn PRIVATE nlohmann_json::nlohmann_json hdf5::hdf5)
+  LINKS PUBLIC hb_core opencv_dnn PRIVATE nlohmann_json::nlohmann_json simdjson::simdjson hdf5::hdf5)
 hb_library(hb_methods DIRS methods LINKS PUBLIC hb_core Ceres::ceres)
 hb_library(hb_synthetic DIRS synthetic
   LINKS PUBLIC hb_core OpenGL::EGL)

@@ -13,6 +13,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(nlohmann_json 3.11 REQUIRED)  # JSON detection files (detectors/)
+find_package(simdjson 3.0 REQUIRED)  # OpenPose JSON files, parsed fast (detectors/precomputed_json.cc)
 # cairo (figures as PNG and SVG from one drawing path, results/): no CMake config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)

@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
-#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <simdjson.h>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -121,15 +121,33 @@ const char* KindName(Kind k) {
   return "unknown";
 }
 
+// The kind of a value simdjson parsed.
+Kind KindOf(simdjson::dom::element_type t) {
+  using T = simdjson::dom::element_type;
+  switch (t) {
+    case T::ARRAY: return Kind::kArray;
+    case T::OBJECT: return Kind::kObject;
+    case T::INT64:
+    case T::UINT64:
+    case T::DOUBLE: return Kind::kNumber;
+    case T::STRING: return Kind::kString;
+    case T::BOOL: return Kind::kBoolean;
+    case T::NULL_VALUE: return Kind::kNull;
+  }
+  return Kind::kNull;
+}
+
 // One OpenPose file read straight into what ReadOpenPoseFrame checks, without
-// a document (docs/performance.md "Readers"): the top-level value's kind, the
-// "people" array and, of each of its entries, whether it is an object with
-// `field` and that field's values (kind, and the number for numbers). A fast
-// path parses what OpenPose writes; nlohmann::json's SAX interface the rest.
-// A repeated key counts as the DOM counts it: the last one. Nothing is
-// checked while parsing (a malformed file reports its syntax error first, as
-// json::parse does); a syntax error or a number no double holds throws the
-// exception json::parse would.
+// a nlohmann::json document (docs/performance.md "Readers"): the top-level
+// value's kind, the "people" array and, of each of its entries, whether it is
+// an object with `field` and that field's values (kind, and the number for
+// numbers). simdjson's DOM parser (which validates the whole document, UTF-8
+// included) reads what it accepts; whatever it refuses, nlohmann::json's SAX
+// interface parses again, so that the values, the last of a repeated key and
+// every error are json::parse's. Nothing is checked while parsing (a
+// malformed file reports its syntax error first, as json::parse does); a
+// syntax error or a number no double holds throws the exception json::parse
+// would.
 class OpenPoseFile {
  public:
   using string_t = json::string_t;
@@ -147,12 +165,13 @@ class OpenPoseFile {
 
   explicit OpenPoseFile(const std::string& field) : field_(field) {}
 
-  // Parses `text`; the buffers are reused from one file to the next. The
-  // fast path takes what OpenPose writes; whatever it does not take,
-  // nlohmann::json parses (and reports, as json::parse would).
+  // Parses `text`; the buffers (and simdjson's parser) are reused from one
+  // file to the next. On any simdjson error (syntax, UTF-8, depth, an integer
+  // beyond 64 bits, a byte-order mark, ...) nlohmann::json parses the text
+  // (and reports, as json::parse would).
   void Parse(const std::string& text) {
     Reset();
-    if (FastParse(text)) return;
+    if (SimdParse(text)) return;
     Reset();
     json::sax_parse(text, this);
   }
@@ -189,7 +208,7 @@ class OpenPoseFile {
   }
 
  private:
-  // What an open array or object is.
+  // What an open array or object is (the SAX path).
   enum class Role : uint8_t { kTop, kPeople, kPerson, kField, kOther };
 
   // A value starts (a scalar, or an array or object opening): records it
@@ -206,14 +225,8 @@ class OpenPoseFile {
         people_kind_ = kind;
         num_people_ = 0;
         return kind == Kind::kArray ? Role::kPeople : Role::kOther;
-      case Role::kPeople: {
-        if (num_people_ == people_.size()) people_.emplace_back();
-        Entry& e = people_[num_people_++];
-        e.is_object = kind == Kind::kObject;
-        e.has_field = false;
-        e.values.clear();
-        return kind == Kind::kObject ? Role::kPerson : Role::kOther;
-      }
+      case Role::kPeople:
+        return NewEntry(kind) ? Role::kPerson : Role::kOther;
       case Role::kPerson: {
         if (!slot_) return Role::kOther;
         Entry& e = people_[num_people_ - 1];
@@ -229,6 +242,15 @@ class OpenPoseFile {
         return Role::kOther;
     }
     return Role::kOther;
+  }
+  // The next entry of "people", of kind `kind`; true for an object.
+  bool NewEntry(Kind kind) {
+    if (num_people_ == people_.size()) people_.emplace_back();
+    Entry& e = people_[num_people_++];
+    e.is_object = kind == Kind::kObject;
+    e.has_field = false;
+    e.values.clear();
+    return e.is_object;
   }
   bool Place(Kind kind, double number) {
     Record(kind, number);
@@ -256,145 +278,78 @@ class OpenPoseFile {
     slot_ = false;
   }
 
-  // The fast path: a strict subset of JSON parsed into the same events
-  // without nlohmann's lexer (which converts numbers with strtod and copies
-  // every token): strings of printable ASCII without escapes, numbers that
-  // std::from_chars converts (correctly rounded, as strtod: the same doubles;
-  // integers through int64/uint64 as nlohmann::json reads them, so -0 is 0),
-  // nesting up to kFastMaxDepth. False for anything else: a syntax error,
-  // an escape, a byte outside ASCII (nlohmann checks UTF-8), a UTF-8
-  // byte-order mark, a number out of range; the caller then parses it all
-  // again with nlohmann::json.
-  static constexpr int kFastMaxDepth = 32;
-  bool FastParse(const std::string& text) {
-    p_ = text.data();
-    end_ = p_ + text.size();
-    if (!FastValue(0)) return false;
-    SkipSpace();
-    return p_ == end_;
-  }
-  void SkipSpace() {
-    while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
-  }
-  bool FastValue(int depth) {
-    SkipSpace();
-    if (p_ == end_ || depth > kFastMaxDepth) return false;
-    switch (*p_) {
-      case '{':
-      case '[':
-        return FastContainer(depth);
-      case '"': {
-        std::string_view str;
-        return FastString(&str) && Place(Kind::kString, 0);
+  // simdjson's DOM parse of `text` into the same buffers; false (nothing
+  // read) for any document simdjson refuses. Objects are iterated field by
+  // field, so that of a repeated key the last counts, as in json::parse (at_key
+  // would give the first). Numbers as nlohmann::json reads them: int64, uint64
+  // or a correctly rounded double ("-0" is int64 0 in simdjson 3.0.1, as in
+  // nlohmann, so 0.0; "-0.0" the double -0.0 in both); an integer beyond 64
+  // bits or a number no double holds is an error, read by nlohmann.
+  bool SimdParse(const std::string& text) {
+    // simdjson reads up to SIMDJSON_PADDING bytes past the end: a reused,
+    // padded copy (ReadTextFile's string has no room to spare).
+    const size_t n = text.size();
+    if (padded_.size() < n + simdjson::SIMDJSON_PADDING)
+      padded_.resize(n + simdjson::SIMDJSON_PADDING);
+    std::memcpy(padded_.data(), text.data(), n);
+    std::memset(padded_.data() + n, 0, simdjson::SIMDJSON_PADDING);
+    simdjson::dom::element doc;
+    if (parser_.parse(padded_.data(), n, false).get(doc) != simdjson::SUCCESS) return false;
+    top_kind_ = KindOf(doc.type());
+    simdjson::dom::object top;
+    if (doc.get_object().get(top) != simdjson::SUCCESS) return true;  // not an object
+    simdjson::dom::element people;
+    for (const simdjson::dom::key_value_pair kv : top)
+      if (kv.key == "people") {
+        people = kv.value;
+        has_people_ = true;
       }
-      case 't': return FastLiteral("true") && Place(Kind::kBoolean, 0);
-      case 'f': return FastLiteral("false") && Place(Kind::kBoolean, 0);
-      case 'n': return FastLiteral("null") && Place(Kind::kNull, kNaN);
-      default: return FastNumber();
-    }
-  }
-  // An object or array from its opening bracket: its values (an object's
-  // after their keys) and its closing bracket.
-  bool FastContainer(int depth) {
-    const bool object = *p_ == '{';
-    const char close = object ? '}' : ']';
-    ++p_;
-    Open(object ? Kind::kObject : Kind::kArray);
-    SkipSpace();
-    if (p_ < end_ && *p_ == close) {
-      ++p_;
-      return Close();
-    }
-    while (true) {
-      if (object) {
-        SkipSpace();
-        std::string_view k;
-        if (!FastString(&k)) return false;
-        SkipSpace();
-        if (p_ == end_ || *p_ != ':') return false;
-        ++p_;
-        Key(k);
-      }
-      if (!FastValue(depth + 1)) return false;
-      SkipSpace();
-      if (p_ == end_) return false;
-      if (*p_ == ',') {
-        ++p_;
+    if (!has_people_) return true;
+    people_kind_ = KindOf(people.type());
+    simdjson::dom::array entries;
+    if (people.get_array().get(entries) != simdjson::SUCCESS) return true;  // not an array
+    for (const simdjson::dom::element person : entries) {
+      simdjson::dom::object fields;
+      if (!NewEntry(KindOf(person.type())) || person.get_object().get(fields) != simdjson::SUCCESS)
         continue;
-      }
-      if (*p_ != close) return false;
-      ++p_;
-      return Close();
+      Entry& e = people_[num_people_ - 1];
+      simdjson::dom::element value;
+      for (const simdjson::dom::key_value_pair kv : fields)
+        if (kv.key == field_) {
+          value = kv.value;
+          e.has_field = true;
+        }
+      if (!e.has_field) continue;
+      e.field_kind = KindOf(value.type());
+      simdjson::dom::array values;
+      if (value.get_array().get(values) != simdjson::SUCCESS) continue;  // not an array
+      for (const simdjson::dom::element v : values)
+        e.values.push_back({KindOf(v.type()), SimdNumber(v)});
     }
-  }
-  bool FastLiteral(std::string_view word) {
-    if (static_cast<size_t>(end_ - p_) < word.size() || std::string_view(p_, word.size()) != word)
-      return false;
-    p_ += word.size();
     return true;
   }
-  bool FastString(std::string_view* out) {
-    if (p_ == end_ || *p_ != '"') return false;
-    const char* start = ++p_;
-    while (p_ < end_ && *p_ != '"') {
-      const unsigned char ch = static_cast<unsigned char>(*p_);
-      if (ch < 0x20 || ch > 0x7e || ch == '\\') return false;
-      ++p_;
+  // A simdjson value as a double: numbers as nlohmann::json converts them,
+  // null NaN (as the SAX path records it), 0 for the rest.
+  static double SimdNumber(const simdjson::dom::element& v) {
+    using T = simdjson::dom::element_type;
+    int64_t i = 0;
+    uint64_t u = 0;
+    double d = 0;
+    switch (v.type()) {
+      case T::INT64: return v.get_int64().get(i) == simdjson::SUCCESS ? static_cast<double>(i) : 0;
+      case T::UINT64:
+        return v.get_uint64().get(u) == simdjson::SUCCESS ? static_cast<double>(u) : 0;
+      case T::DOUBLE: return v.get_double().get(d) == simdjson::SUCCESS ? d : 0;
+      case T::NULL_VALUE: return kNaN;
+      default: return 0;
     }
-    if (p_ == end_) return false;
-    *out = std::string_view(start, static_cast<size_t>(p_ - start));
-    ++p_;
-    return true;
-  }
-  // JSON's number grammar: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?
-  bool FastNumber() {
-    const auto digit = [&](const char* q) { return q < end_ && *q >= '0' && *q <= '9'; };
-    const char* q = p_;
-    if (q < end_ && *q == '-') ++q;
-    if (!digit(q)) return false;
-    if (*q == '0') {
-      ++q;
-    } else {
-      while (digit(q)) ++q;
-    }
-    bool integer = true;
-    if (q < end_ && *q == '.') {
-      integer = false;
-      ++q;
-      if (!digit(q)) return false;
-      while (digit(q)) ++q;
-    }
-    if (q < end_ && (*q == 'e' || *q == 'E')) {
-      integer = false;
-      ++q;
-      if (q < end_ && (*q == '+' || *q == '-')) ++q;
-      if (!digit(q)) return false;
-      while (digit(q)) ++q;
-    }
-    double v = 0;
-    if (integer && *p_ == '-') {
-      int64_t i = 0;
-      const auto r = std::from_chars(p_, q, i);
-      if (r.ec != std::errc() || r.ptr != q) return false;
-      v = static_cast<double>(i);
-    } else if (integer) {
-      uint64_t u = 0;
-      const auto r = std::from_chars(p_, q, u);
-      if (r.ec != std::errc() || r.ptr != q) return false;
-      v = static_cast<double>(u);
-    } else {
-      const auto r = std::from_chars(p_, q, v);
-      if (r.ec != std::errc() || r.ptr != q || !std::isfinite(v)) return false;
-    }
-    p_ = q;
-    return Place(Kind::kNumber, v);
   }
 
   const std::string& field_;
-  const char* p_ = nullptr;  // the fast path's position in the text, and its end
-  const char* end_ = nullptr;
-  std::vector<Role> stack_;  // the open arrays and objects
-  bool slot_ = false;        // the value after the last key is "people" or the field
+  simdjson::dom::parser parser_;  // its buffers are reused from file to file
+  std::vector<char> padded_;      // the text, padded for simdjson
+  std::vector<Role> stack_;       // the SAX path's open arrays and objects
+  bool slot_ = false;             // the value after the last key is "people" or the field
   Kind top_kind_ = Kind::kNull;
   bool has_people_ = false;
   Kind people_kind_ = Kind::kNull;

@@ -524,10 +524,11 @@ TEST(Precomputed, OpenPosePointsWithOneZeroCoordinateAreMissing) {
   EXPECT_THAT(d.notes[1], AllOf(HasSubstr("x = 0 or y = 0"), HasSubstr("c1 2, c2 0, c3 0")));
 }
 
-// The OpenPose reader takes the files OpenPose writes on a fast path and
-// leaves the rest of JSON to nlohmann::json: a UTF-8 byte-order mark, text
-// beyond ASCII, an escaped key, a repeated key (the last counts, as in
-// json::parse), exponents, other whitespace read as json::parse reads them.
+// The OpenPose reader parses with simdjson and leaves the files simdjson
+// refuses to nlohmann::json: a UTF-8 byte-order mark and an integer beyond 64
+// bits (simdjson refuses both), and on either path text beyond ASCII, an
+// escaped key, a repeated key (the last counts, as in json::parse), exponents,
+// "-0", other whitespace read as json::parse reads them.
 TEST(Precomputed, OpenPoseFilesBeyondTheFastPathReadTheSame) {
   testing::TempDir plain, other;
   WriteOpenPose(plain, 2, {{{0, 0, 1}, "12, 34.5, 1"}, {{0, 1, 2}, "-0, 7, 0.5"}});
@@ -546,6 +547,13 @@ TEST(Precomputed, OpenPoseFilesBeyondTheFastPathReadTheSame) {
   rewrite(c2, "{\"pose_keypoints_2d\": [",
           "{\"pose_keypoints_2d\": \"x\", \"pose_keypoints_2d\": [");
   rewrite(other.File("c3/c3_000000000001_keypoints.json"), ", ", ",\n\t\r ");
+  // The same odd keys in a file simdjson takes, and a 100-bit integer in one it refuses.
+  const std::string c3 = other.File("c3/c3_000000000000_keypoints.json");
+  rewrite(c3, "{\"people\": [", "{\"people\": 0, \"v\": \"caf\xC3\xA9\", \"peo\\u0070le\": [");
+  rewrite(c3, "{\"pose_keypoints_2d\": [",
+          "{\"pose_keypoints_2d\": [1, 2], \"pose_keypoints_2d\": [");
+  rewrite(other.File("c1/c1_000000000001_keypoints.json"), "{\"people\": [",
+          "{\"version\": 1267650600228229401496703205376, \"people\": [");
   PrecomputedOptions o = FixtureOptions("openpose_json");
   o.path = "{camera}";
   DetectorInput in;
