@@ -55,10 +55,10 @@ constexpr double kUnknownMethodPerFrameS = 1e-3;       // a plugin the model doe
 // into a reconstruction (forward kinematics per frame): per frame x keypoint.
 constexpr double kTwoStageReusedPerMarkerS = 0.5e-6;
 
-// The options of the two-stage fit a task computes through CachedTwoStageFit
-// (methods/two_stage.h), as its cache key holds them: a two_stage task's own
-// options, end_to_end's initialisation (EndToEndOptions::InitOptions); "" for
-// other methods, or options that do not parse (then nothing is shared).
+// The cache key (TwoStageFitKey, methods/two_stage.h) of the two-stage fit a
+// task computes through CachedTwoStageFit: of a two_stage task's own options,
+// of end_to_end's initialisation (EndToEndOptions::InitOptions); "" for other
+// methods, or options that do not parse (then nothing is shared).
 std::string TwoStageFitOptions(const TaskSpec& task) {
   const std::set<std::string> ignored = {"name", "plugin"};
   try {
@@ -72,7 +72,7 @@ std::string TwoStageFitOptions(const TaskSpec& task) {
     } else {
       return "";
     }
-    return TwoStageOptions::Fields().Dump(two_stage).ToYaml();
+    return TwoStageFitKey(two_stage);
   } catch (const Error&) {
     return "";
   }

@@ -462,12 +462,16 @@ TwoStageMethod::TwoStageMethod(const TwoStageOptions& options) : options_(option
   CheckCombined(options_);
 }
 
+std::string TwoStageFitKey(const TwoStageOptions& options) {
+  return "two_stage_fit\n" + TwoStageOptions::Fields().Dump(options).ToYaml();
+}
+
 std::shared_ptr<const ModelFit> CachedTwoStageFit(const MethodInput& input,
                                                   const TwoStageOptions& options) {
   if (!input.observations || !input.rig || !input.model)
     HB_THROW("two_stage: needs observations, a camera rig and a kinematic model");
   return CachedIntermediate<ModelFit>(
-      input, "two_stage_fit\n" + TwoStageOptions::Fields().Dump(options).ToYaml(),
+      input, TwoStageFitKey(options),
       [&] {
         return FitTwoStage(*input.observations, *input.rig, *input.model, options, input.progress);
       });

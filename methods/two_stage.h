@@ -134,6 +134,10 @@ ModelFit FitTwoStage(const Observations2D& observations, const Rig& rig, const K
 // (bit-identical to a fit of its own). Needs observations, rig and model.
 std::shared_ptr<const ModelFit> CachedTwoStageFit(const MethodInput& input,
                                                   const TwoStageOptions& options);
+// The key CachedTwoStageFit files the fit of `options` under (within the
+// cache's scope of one trial, detector and model): fits of equal keys are one
+// computation. The runner's cost model groups tasks by it.
+std::string TwoStageFitKey(const TwoStageOptions& options);
 
 class TwoStageMethod : public Method {
  public:
